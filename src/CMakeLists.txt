@@ -25,11 +25,15 @@ endfunction()
 kf_layer(base m)
 kf_layer(sym kf_base)
 kf_layer(model kf_sym LibXml2::LibXml2)
-kf_define(kf_model KANEFMU_SCHEMA_DIR="${KANEFMU_SOURCE_DIR}/src/model")
 kf_layer(mb kf_model)
 kf_layer(emit kf_mb LibXml2::LibXml2)
 kf_layer(fmu kf_emit PkgConfig::MINIZIP ZLIB::ZLIB)
-kf_define(kf_fmu KANEFMU_SOURCE_DIR="${KANEFMU_SOURCE_DIR}")
+# the build tree mirrors the installed layout (<exe>/../share/kanefmu), so the tool finds the
+# runtime by one rule and carries no path of the sources
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/kanefmu)
+foreach(d templates fmi_headers)
+  file(CREATE_LINK ${KANEFMU_SOURCE_DIR}/${d} ${CMAKE_BINARY_DIR}/share/kanefmu/${d} SYMBOLIC)
+endforeach()
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.c)
 add_executable(kanefmu ${cli_srcs})

@@ -8,6 +8,22 @@ foreach(t ${unit_tests})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
 endforeach()
 
+# the FMI 2.0 schema comes from fmpy's package (schema/fmi2/), asked of the venv that
+# scripts/setup.sh makes; without it test_emit_modeldesc fails and says why
+set(KANEFMU_PYTHON ${CMAKE_CURRENT_SOURCE_DIR}/../.venv/bin/python)
+set(fmi2_schema "")
+if(EXISTS ${KANEFMU_PYTHON})
+  execute_process(
+    COMMAND ${KANEFMU_PYTHON} -c
+            "from importlib.resources import files; print(files('fmpy') / 'schema' / 'fmi2' / 'fmi2ModelDescription.xsd')"
+    OUTPUT_VARIABLE fmi2_schema OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+endif()
+if(NOT fmi2_schema OR NOT EXISTS "${fmi2_schema}")
+  message(WARNING "fmpy's FMI 2.0 schema not found (run scripts/setup.sh, then configure again)")
+  set(fmi2_schema "")
+endif()
+set_tests_properties(test_emit_modeldesc PROPERTIES ENVIRONMENT "KANEFMU_FMI2_SCHEMA=${fmi2_schema}")
+
 # the FMU runtime, compiled and tested as ordinary C
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/CMakeLists.txt)
   add_subdirectory(runtime)

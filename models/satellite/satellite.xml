@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- The spacecraft of Sayers' formalism paper (Table 2, Table 11): bus, clock, camera and a boom
-     on a two-axis flexure. Numbers from /work/shared/models/satellite.md; see README.md for the
-     conversion of the joint points and of the camera's frame. -->
+     on a two-axis flexure. The numbers and their source are in README.md, with the conversion
+     of the joint points and of the camera's frame. -->
 <model name="satellite" description="slewing spacecraft: bus, clock, camera, flexible boom">
   <!-- bus [B] -->
   <parameter name="mB" value="410" unit="kg" description="bus mass"/>

@@ -1,9 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- satellite.xml with the bus rotations and the boom angles declared small (the paper's
      second formulation, Table 11); otherwise identical. The spacecraft of Sayers' formalism
-     paper (Table 2, Table 11): bus, clock, camera and a boom on a two-axis flexure. Numbers
-     from /work/shared/models/satellite.md; see README.md for the conversion of the joint points
-     and of the camera's frame. -->
+     paper (Table 2, Table 11): bus, clock, camera and a boom on a two-axis flexure. The numbers
+     and their source are in README.md, with the conversion of the joint points and of the
+     camera's frame. -->
 <model name="satellite_small" description="slewing spacecraft, bus rotations and boom angles small">
   <!-- bus [B] -->
   <parameter name="mB" value="410" unit="kg" description="bus mass"/>

@@ -15,10 +15,6 @@
 
 #include "fmu/zip.h"
 
-#ifndef KANEFMU_SOURCE_DIR
-#define KANEFMU_SOURCE_DIR "."
-#endif
-
 static const base_loc nowhere = {0};
 
 /* ---- small helpers ---- */
@@ -44,7 +40,9 @@ static int is_c_identifier(const char* s) {
   return 1;
 }
 
-/* an installed kanefmu (<prefix>/bin/kanefmu) finds <prefix>/share/kanefmu/templates */
+/* kanefmu at <prefix>/bin (installed) or <build>/src (the build tree, where CMake links
+ * <build>/share/kanefmu to the sources) finds <exe>/../share/kanefmu/templates: one rule, and no
+ * path of the source tree is built into the tool */
 static const char* installed_templates(void) {
   static char dir[4096];
   static int done;
@@ -68,9 +66,7 @@ const char* fmu_templates_dir(const fmu_input* in) {
   if (in && in->templates_dir) return in->templates_dir;
   const char* e = getenv("KANEFMU_TEMPLATES");
   if (e && *e) return e;
-  const char* inst = installed_templates();
-  if (inst) return inst;
-  return KANEFMU_SOURCE_DIR "/templates";
+  return installed_templates();
 }
 
 /* first directory d of the list for which d/probe exists; env overrides */
@@ -378,6 +374,10 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
                       "modelDescription.xml");
   const char* id = in->model_identifier;
   const char* tdir = fmu_templates_dir(in);
+  if (!tdir)
+    return base_error(diags, BASE_ERR_IO, nowhere,
+                      "the FMU runtime was not found: no share/kanefmu/templates beside the "
+                      "kanefmu command (set KANEFMU_TEMPLATES)");
   static const char* const inc_dirs[] = {"/usr/include", "/usr/local/include", NULL};
   static const char* const lib_dirs[] = {"/usr/lib/x86_64-linux-gnu", "/usr/local/lib",
                                          "/usr/lib64", "/usr/lib", NULL};
@@ -419,15 +419,9 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     rc = BASE_ERR_IO;
     goto done;
   }
-  /* fmi_headers/ beside templates/, else the source tree's */
+  /* fmi_headers/ beside templates/ */
   const char* fmi_env = getenv("KANEFMU_FMI_HEADERS");
   fmi_dir = fmi_env && *fmi_env ? str_printf("%s", fmi_env) : str_printf("%s/../fmi_headers", tdir);
-  char* probe = str_printf("%s/fmi2Functions.h", fmi_dir);
-  if (!file_exists(probe)) {
-    free(fmi_dir);
-    fmi_dir = str_printf("%s/fmi_headers", KANEFMU_SOURCE_DIR);
-  }
-  free(probe);
   char* fmi_abs = realpath(fmi_dir, NULL);
   free(fmi_dir);
   fmi_dir = fmi_abs;

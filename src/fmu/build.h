@@ -17,7 +17,7 @@ typedef struct {
   const char* model_description; /* modelDescription.xml */
   const char* documentation;     /* documentation/index.html, NULL if none */
   /* everything below may be left 0 */
-  const char* templates_dir; /* NULL: $KANEFMU_TEMPLATES, else KANEFMU_SOURCE_DIR/templates */
+  const char* templates_dir; /* NULL: $KANEFMU_TEMPLATES, else <exe>/../share/kanefmu/templates */
   const char* cc;            /* NULL: $CC, else "cc" (split at blanks, as make does) */
   const char* const* cflags; /* extra compiler arguments for the recipe's {cflags} */
   int ncflags;
@@ -28,8 +28,8 @@ typedef struct {
 /* builds the FMU at out_path. Errors (with the compiler's messages) go to diags. */
 base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in);
 
-/* where the recipe and the runtime sources are: in->templates_dir, $KANEFMU_TEMPLATES or the
- * source tree's templates/ */
+/* where the recipe and the runtime sources are: in->templates_dir, $KANEFMU_TEMPLATES or
+ * <exe>/../share/kanefmu/templates (installed, or the build tree's link); NULL if none is there */
 const char* fmu_templates_dir(const fmu_input* in);
 
 /* the recipe's command line with placeholders filled in (tests, and the README in sources/).

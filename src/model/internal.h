@@ -129,9 +129,6 @@ void mdl_sym3_eig(double lam[3], const double a[6]);
 /* ---- the embedded schema (schema.c): the text of kanefmu-model.xsd ---- */
 /* returns a malloc'd copy of the embedded XSD text */
 char* mdl_schema_text(void);
-/* the schema text from dir/kanefmu-model.xsd when readable, else the embedded copy (read.c uses
- * KANEFMU_SCHEMA_DIR, so an installed binary away from the source tree falls back) */
-char* mdl_schema_load(const char* dir);
 
 /* ---- the model-wide name table (check.c) ---- */
 typedef enum {

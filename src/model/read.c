@@ -12,10 +12,6 @@
 
 #include "model/internal.h"
 
-#ifndef KANEFMU_SCHEMA_DIR
-#define KANEFMU_SCHEMA_DIR "."
-#endif
-
 /* where an element's start tag is in the raw text: '<' and one past '>' */
 typedef struct {
   size_t start, end;
@@ -496,38 +492,9 @@ static void on_schema_error(void* ud, xmlErrorPtr err) {
   mdl_err(&rd->r, BASE_ERR_INPUT, l, "%s", out);
 }
 
-char* mdl_schema_load(const char* dir) {
-  char path[4096];
-  snprintf(path, sizeof path, "%s/kanefmu-model.xsd", dir);
-  FILE* f = fopen(path, "rb");
-  if (f) {
-    /* the source tree's copy, when it is there; else the copy built into the library */
-    char* s = NULL;
-    size_t n = 0, cap = 0;
-    for (;;) {
-      if (n + 4096 + 1 > cap) {
-        cap = cap ? 2 * cap : 16384;
-        char* t = realloc(s, cap);
-        if (!t) {
-          free(s);
-          fclose(f);
-          return mdl_schema_text();
-        }
-        s = t;
-      }
-      size_t k = fread(s + n, 1, 4096, f);
-      n += k;
-      if (k < 4096) break;
-    }
-    fclose(f);
-    s[n] = 0;
-    return s;
-  }
-  return mdl_schema_text();
-}
-
 static int validate(reader* rd) {
-  char* xsd = mdl_schema_load(KANEFMU_SCHEMA_DIR);
+  /* the copy built into the library is the only schema: the tool never reads its sources */
+  char* xsd = mdl_schema_text();
   if (!xsd) {
     mdl_err(&rd->r, BASE_ERR_MEMORY, (base_loc){NULL, 0, 0}, "out of memory loading the schema");
     return -1;

@@ -1,6 +1,6 @@
 """The paper's spacecraft in sympy.physics.mechanics (KanesMethod + cse), with op counts.
 
-A second, independent derivation of the spacecraft of /work/shared/models/satellite.md, to
+A second, independent derivation of the spacecraft of models/satellite/README.md, to
 compare with kanefmu's generated code and the paper's Table 11. Run it:
 
     .venv/bin/python tests/bench/sympy_satellite.py [--quick]
@@ -38,7 +38,7 @@ import opcount  # noqa: E402
 
 R = sp.Rational
 
-# Published numbers (satellite.md), as exact rationals so constant folding is exact.
+# Published numbers (models/satellite/README.md), as exact rationals so constant folding is exact.
 NUMBERS = {
     "mB": R(410), "mC": R("6.8"), "mD": R("57.5"), "mF": R("10.7"),
     "IB11": R(115), "IB22": R(316), "IB33": R(440),

@@ -22,3 +22,19 @@ def test_installed_kanefmu_uses_its_own_templates(build_dir, repo_root, tmp_path
                         "-o", str(fmu)], capture_output=True, text=True, cwd=work)
     assert b.returncode == 0, b.stderr
     assert validate_fmu(str(fmu)) == []
+
+
+def test_installed_kanefmu_carries_no_source_path(build_dir, repo_root, tmp_path):
+    """No path of the source tree is built into the tool's constant data (a fallback to the
+    sources would put one there); debug information may name the sources, .rodata may not."""
+    prefix = tmp_path / "prefix"
+    r = subprocess.run(["cmake", "--install", str(build_dir), "--prefix", str(prefix)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ro = tmp_path / "rodata.bin"
+    r = subprocess.run(["objcopy", "-O", "binary", "--only-section=.rodata",
+                        str(prefix / "bin" / "kanefmu"), str(ro)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    data = ro.read_bytes()
+    assert len(data) > 1000  # the section is there: the usage text and messages live in it
+    assert str(repo_root).encode() not in data

@@ -7,7 +7,7 @@
  *   Tclock  = Kp_clock  (clock_setpoint  - clock_angle)  + Kd_clock  (0 - clock_rate)
  *   Tcamera = Kp_camera (camera_setpoint - camera_angle) + Kd_camera (0 - camera_rate)
  *
- * the PD law of /work/shared/models/satellite.md (3500 N.m/rad, 20 N.m.s/rad) with constant
+ * the PD law of models/satellite/README.md (3500 N.m/rad, 20 N.m.s/rad) with constant
  * set-points (parameters) and zero rate set-points.
  */
 #include "kf_model.h"

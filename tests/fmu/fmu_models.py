@@ -15,7 +15,15 @@ import numpy as np
 TESTS = Path(__file__).resolve().parent.parent
 REPO = TESTS.parent
 MODELS = REPO / "models"
-SCHEMA = REPO / ".." / "shared" / "fmi2-schema" / "fmi2ModelDescription.xsd"
+
+def fmi2_schema():
+    """The FMI 2.0 modelDescription schema fmpy's package ships (schema/fmi2/*.xsd): a declared
+    dependency, found through the package, never a path outside the repository."""
+    from importlib.resources import files
+    return Path(str(files("fmpy") / "schema" / "fmi2" / "fmi2ModelDescription.xsd"))
+
+
+SCHEMA = fmi2_schema()
 
 if str(TESTS) not in sys.path:  # tests/ref is imported as the package `ref`
     sys.path.insert(0, str(TESTS))

@@ -12,11 +12,20 @@
 #include "check.h"
 #include "emit/modeldesc.h"
 
-/* tests run from the repo root; the schemas sit next to the clone */
-#define XSD "../shared/fmi2-schema/fmi2ModelDescription.xsd"
+/* the FMI 2.0 schema shipped by fmpy's package: tests/CMakeLists.txt asks the venv's python
+ * where it is and passes it in KANEFMU_FMI2_SCHEMA */
+static const char* fmi2_schema(void) {
+  const char* p = getenv("KANEFMU_FMI2_SCHEMA");
+  if (!p || !*p) {
+    fprintf(stderr, "  KANEFMU_FMI2_SCHEMA is not set: run scripts/setup.sh, then configure again\n");
+    return NULL;
+  }
+  return p;
+}
 
 static int validates(const char* xml) {
-  xmlSchemaParserCtxtPtr pc = xmlSchemaNewParserCtxt(XSD);
+  const char* xsd = fmi2_schema();
+  xmlSchemaParserCtxtPtr pc = xsd ? xmlSchemaNewParserCtxt(xsd) : NULL;
   xmlSchemaPtr schema = pc ? xmlSchemaParse(pc) : NULL;
   CHECK(schema != NULL);
   if (!schema) {

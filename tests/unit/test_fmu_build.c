@@ -233,6 +233,12 @@ static void test_bad_inputs(void) {
   }
   in = input(model_c);
   in.templates_dir = tdir;
+  /* no fmi_headers/ beside it and none named: an error, never the source tree's copy */
+  base_diags dh = {0};
+  CHECK(fmu_build(out, &dh, &in) != BASE_OK);
+  CHECK(dh.n >= 1 && strstr(dh.items[0].msg, "FMI headers not found") != NULL);
+  base_diags_free(&dh);
+  setenv("KANEFMU_FMI_HEADERS", "fmi_headers", 1); /* tests run from the repo root */
   base_diags d2 = {0};
   CHECK(fmu_build(out, &d2, &in) != BASE_OK);
   CHECK(d2.n >= 1 && strstr(d2.items[0].msg, "nonsense") != NULL);
@@ -248,6 +254,7 @@ static void test_bad_inputs(void) {
   in.templates_dir = "/elsewhere";
   CHECK(strcmp(fmu_templates_dir(&in), "/elsewhere") == 0);
   unsetenv("KANEFMU_TEMPLATES");
+  unsetenv("KANEFMU_FMI_HEADERS");
   in.templates_dir = NULL;
   CHECK(strstr(fmu_templates_dir(&in), "/templates") != NULL);
   in.templates_dir = tdir;

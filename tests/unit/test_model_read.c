@@ -363,18 +363,6 @@ static void test_positions(void) {
   EXPECT_ERROR(MODEL("  <output name='o' value = \"2 * bad\"/>\n"), "bad", "unknown name 'bad'");
 }
 
-/* the schema: the source tree's file when there, else the copy built in */
-static void test_schema_location(void) {
-  char* built_in = mdl_schema_text();
-  char* away = mdl_schema_load("/nonexistent-dir-of-kanefmu");
-  char* here = mdl_schema_load(KANEFMU_SCHEMA_DIR);
-  CHECK(built_in && away && here && strcmp(away, built_in) == 0);
-  CHECK(here && strstr(here, "<xs:element name=\"model\">") != NULL);
-  free(built_in);
-  free(away);
-  free(here);
-}
-
 static void test_file(void) {
   base_diags d = {0};
   CHECK(mdl_read_file("tests/data/model/no-such-file.xml", &d) == NULL);
@@ -518,7 +506,6 @@ int main(void) {
   test_loads_small_experiment();
   test_initial();
   test_positions();
-  test_schema_location();
   test_file();
   test_satellite();
   CHECK_DONE();

@@ -26,7 +26,7 @@ static char* slurp(const char* path) {
 }
 
 int main(void) {
-  char* file = slurp(KANEFMU_SCHEMA_DIR "/kanefmu-model.xsd");
+  char* file = slurp("src/model/kanefmu-model.xsd") /* tests run from the repo root */;
   char* embedded = mdl_schema_text();
   CHECK(file != NULL && embedded != NULL);
   if (file && embedded) {
