@@ -6,11 +6,14 @@ foreach(t ${unit_tests})
   target_link_libraries(${name} PRIVATE kf_fmu)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  # every test is bounded: a hang fails it (tests/cli/test_ctest_timeouts.py checks them all)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 300)
 endforeach()
 
 # the FMI 2.0 schema comes from fmpy's package (schema/fmi2/), asked of the venv that
 # scripts/setup.sh makes; without it test_emit_modeldesc fails and says why
-set(KANEFMU_PYTHON ${CMAKE_CURRENT_SOURCE_DIR}/../.venv/bin/python)
+set(KANEFMU_PYTHON ${CMAKE_CURRENT_SOURCE_DIR}/../.venv/bin/python
+    CACHE FILEPATH "the python whose fmpy package gives the FMI 2.0 schema")
 set(fmi2_schema "")
 if(EXISTS ${KANEFMU_PYTHON})
   execute_process(

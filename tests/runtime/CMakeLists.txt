@@ -74,6 +74,7 @@ function(kf_rt_test name model)
     target_include_directories(${exe} PRIVATE ${rt_dir} ${KANEFMU_SOURCE_DIR}/tests/unit)
     target_link_libraries(${exe} PRIVATE ${lib} Threads::Threads)
     add_test(NAME ${exe} COMMAND ${exe})
+    set_tests_properties(${exe} PROPERTIES TIMEOUT 300)
   endforeach()
 endfunction()
 
@@ -103,6 +104,7 @@ add_test(NAME test_rt_exports
          COMMAND sh ${rt_dir}/check_exports.sh ${CMAKE_CURRENT_BINARY_DIR}/fmu_pendulum.so
                  ${CMAKE_CURRENT_BINARY_DIR}/fmu_oscillator.so
                  ${CMAKE_CURRENT_BINARY_DIR}/fmu_null.so)
+set_tests_properties(test_rt_dlopen test_rt_exports PROPERTIES TIMEOUT 300)
 
 # benchmark: built, never run by ctest; `bench_dostep fmu_null_past.so fmu_pendulum_past.so`
 # measures the runtime that steps past communication points
