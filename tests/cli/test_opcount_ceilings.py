@@ -1,0 +1,57 @@
+"""Operation counts of every shipped model's equations (q', u') stay at or below a ceiling:
+a change that makes the generated code bigger (say, the mass-matrix solve in the identity order
+instead of the minimum-degree one) fails here. The counts are `kanefmu stats`' (the operators
+of the printed C, in the paper's Table 11 categories); lower the ceiling when a change earns it.
+
+The spacecraft's bar is the paper's Table 11 (M. W. Sayers, "Symbolic Vector/Dyadic Multibody
+Formalism for Tree-Topology Systems", J. Guidance, Control, and Dynamics 14(6), 1991): AUTOSIM's
+full nonlinear code has 628 adds and 791 multiplies, divides and calls.
+"""
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+
+MODELS = Path(__file__).resolve().parents[2] / "models"
+
+# model file stem: (adds, multiplies + divides + function calls) as generated today
+CEILINGS = {
+    "satellite": (515, 736),
+    "satellite_small": (444, 573),
+    "car": (414, 569),
+    "chain10": (2765, 3207),
+    "double_pendulum_3d": (82, 125),
+    "pendulum": (1, 4),
+    "top": (11, 29),
+}
+PAPER_AUTOSIM_FULL = (628, 791)  # Table 11, the spacecraft
+
+
+def stats(kanefmu, model):
+    r = subprocess.run([str(kanefmu), "stats", str(model)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_every_model_has_a_ceiling():
+    assert sorted(p.stem for p in MODELS.glob("*/*.xml")) == sorted(CEILINGS)
+
+
+@pytest.mark.parametrize("name", sorted(CEILINGS))
+def test_op_counts_at_most_the_ceiling(kanefmu, name):
+    (path,) = MODELS.glob(f"*/{name}.xml")
+    s = stats(kanefmu, path)
+    # the categories add up as the paper counts them
+    assert s["muls_divs_funs"] == s["multiplies"] + s["divides"] + s["functions"]
+    adds, mdf = CEILINGS[name]
+    assert s["adds"] <= adds and s["muls_divs_funs"] <= mdf, \
+        f"{name}: {s['adds']} adds / {s['muls_divs_funs']} mul+div+fn, ceiling {adds} / {mdf}"
+
+
+def test_spacecraft_beats_the_papers_autosim_figures(kanefmu):
+    s = stats(kanefmu, MODELS / "satellite" / "satellite.xml")
+    assert s["adds"] <= PAPER_AUTOSIM_FULL[0]
+    assert s["muls_divs_funs"] <= PAPER_AUTOSIM_FULL[1]
