@@ -487,6 +487,11 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
       kfrt_error(m, "%s: %s = %g is negative", fn, KF_MAX_STEP_NAME, value[i]);
       return fmi2Error;
     }
+    if (v == (unsigned)KF_VR_MAX_STEP && value[i] > 0.0 && value[i] < KF_MAX_STEP_MIN) {
+      kfrt_error(m, "%s: %s = %g is below the smallest step, %g s (0 means no limit)", fn,
+                 KF_MAX_STEP_NAME, value[i], KF_MAX_STEP_MIN);
+      return fmi2Error;
+    }
   }
   for (size_t i = 0; i < nvr; i++) {
     unsigned v = vr[i];

@@ -295,10 +295,13 @@ static fmi2Status step_failed(kf_inst* m, int flag, double tcv, double t0, doubl
  * what the tolerance can follow). A small solver.maxStep raises the bound by the steps it
  * forces, twice over, so it never trips a step the importer sized that way. */
 #define KF_MAX_STEPS_PER_DOSTEP 100000.0
+/* and never more than this, whatever maxStep and the step ask: one call returns in bounded time */
+#define KF_MAX_STEPS_CEILING 1000000.0
 
 static double step_budget(const kf_inst* m, double h) {
   double hmax = m->r[KF_VR_MAX_STEP];
-  return KF_MAX_STEPS_PER_DOSTEP + (hmax > 0.0 ? 2.0 * h / hmax : 0.0);
+  double b = KF_MAX_STEPS_PER_DOSTEP + (hmax > 0.0 ? 2.0 * h / hmax : 0.0);
+  return b < KF_MAX_STEPS_CEILING ? b : KF_MAX_STEPS_CEILING;
 }
 
 static long cv_steps(kf_inst* m) {

@@ -23,9 +23,12 @@
  * caches are not saved; they are recomputed. CVODE's history is not saved either: restoring
  * restarts CVODE, and saving restarts it too, so the run that saved and the run that
  * restored continue from the same start, bit for bit. */
+#include <math.h>
 #include <string.h>
 
 #include "kf_rt.h"
+
+const char* kfrt_real_name(unsigned vr); /* kf_rt_common.c */
 
 #define KF_STATE_MAGIC "KFMUST\r\n"
 #define KF_STATE_VERSION 1u
@@ -109,6 +112,50 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put64(b, n - 8, kfrt_hash(KF_HASH_SEED, b, n - 8));
 }
 
+/* the values a checksum cannot vouch for: each what fmi2SetupExperiment and fmi2SetReal would
+ * accept; 0 after logging the first that is not */
+static int check_values(kf_inst* m, const char* fn, const unsigned char* b) {
+  static const char* const names[] = {"time", "tolerance", "startTime", "stopTime",
+                                      "lastSuccessfulTime"};
+  const int tol_def = get32(b, 72), stop_def = get32(b, 76), have_step = get32(b, 80);
+  const int32_t last = get32(b, 84);
+  if ((tol_def != 0 && tol_def != 1) || (stop_def != 0 && stop_def != 1) ||
+      (have_step != 0 && have_step != 1) || last < (int32_t)fmi2OK || last > (int32_t)fmi2Pending) {
+    kfrt_error(m, "%s: FMU state holds an invalid flag or status", fn);
+    return 0;
+  }
+  for (int k = 0; k < 5; k++) {
+    const double v = getd(b, 88 + 8u * (size_t)k);
+    if (k == 3 && !stop_def) continue;
+    if (!isfinite(v) || (k == 1 && !(v > 0.0))) {
+      kfrt_error(m, "%s: FMU state holds %s = %g, not a %s", fn, names[k], v,
+                 k == 1 ? "positive number" : "finite time");
+      return 0;
+    }
+  }
+  if (stop_def && getd(b, 112) < getd(b, 104)) {
+    kfrt_error(m, "%s: FMU state holds stopTime %g before startTime %g", fn, getd(b, 112),
+               getd(b, 104));
+    return 0;
+  }
+  /* states, parameters and inputs (the derivatives and outputs are computed again) */
+  for (int v = 0; v < kf_vr_y; v++) {
+    if (v >= kf_vr_dx && v < kf_vr_p) continue;
+    const double x = getd(b, KF_STATE_FIXED + 8u * (size_t)v);
+    if (!isfinite(x)) {
+      kfrt_error(m, "%s: FMU state holds %s = %g, not a finite number", fn, kfrt_real_name((unsigned)v), x);
+      return 0;
+    }
+  }
+  const double hmax = getd(b, KF_STATE_FIXED + 8u * (size_t)KF_VR_MAX_STEP);
+  if (!isfinite(hmax) || hmax < 0.0 || (hmax > 0.0 && hmax < KF_MAX_STEP_MIN)) {
+    kfrt_error(m, "%s: FMU state holds %s = %g, not 0 or a step of at least %g s", fn,
+               KF_MAX_STEP_NAME, hmax, KF_MAX_STEP_MIN);
+    return 0;
+  }
+  return 1;
+}
+
 /* a serialized state this instance can restore; 0 after logging what is wrong */
 static int check_blob(kf_inst* m, const char* fn, const unsigned char* b, size_t size) {
   const size_t n = blob_size();
@@ -153,7 +200,7 @@ static int check_blob(kf_inst* m, const char* fn, const unsigned char* b, size_t
     kfrt_error(m, "%s: FMU state holds an invalid state machine state or solver", fn);
     return 0;
   }
-  return 1;
+  return check_values(m, fn, b);
 }
 
 static void read_blob(kf_inst* m, const unsigned char* b) {

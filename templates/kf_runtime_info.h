@@ -106,6 +106,10 @@ static inline const char* kf_log_category_description(int i) {
 #define KF_MAX_STEP_CAUSALITY "parameter"
 #define KF_MAX_STEP_VARIABILITY "tunable"
 #define KF_MAX_STEP_UNIT "s"
+/* a positive value below this is refused (fmi2SetReal, fmi2SetFMUstate): a step under 1e-9 s
+ * falls below the resolution of the time after 10^6 s (2.2e-16 x 10^6 s) and asks fmi2DoStep for
+ * more internal steps than it may take (KF_MAX_STEPS_CEILING, kf_rt_cs.c) */
+#define KF_MAX_STEP_MIN 1e-9
 #define KF_MAX_STEP_DESCRIPTION "Co-Simulation: largest internal step of CVODE (0 = no limit)"
 /* Integer KF_IVR_SOLVER: 0 = BDF with Newton and the dense Jacobian (stiff, the default),
  * 1 = Adams-Moulton with fixed-point iteration (non-stiff) */

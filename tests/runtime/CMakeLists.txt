@@ -85,8 +85,10 @@ kf_rt_test(dirder pendulum)
 kf_rt_test(threads pendulum PAST)
 kf_rt_test(failures pendulum PAST)
 kf_rt_test(events oscillator PAST)
+kf_rt_test(state_values pendulum)
 # a step whose work is not bounded never returns: fail instead of hanging
-set_tests_properties(test_rt_failures test_rt_failures_past PROPERTIES TIMEOUT 120)
+set_tests_properties(test_rt_failures test_rt_failures_past test_rt_state_values
+                     PROPERTIES TIMEOUT 120)
 
 # the FMU libraries themselves: loaded with dlopen, and their symbol tables checked
 add_executable(test_rt_dlopen ${rt_dir}/test_rt_dlopen.c)
