@@ -7,6 +7,60 @@
 #include <string.h>
 #include <time.h>
 
+/* ---- memory budget ---- */
+static size_t mem_in_use, mem_limit;
+static int mem_refused;
+static char mem_msg[120];
+
+void base_set_memory_limit(size_t bytes) {
+  mem_limit = bytes;
+  mem_refused = 0;
+}
+
+size_t base_memory_limit(void) {
+  if (!mem_limit) {
+    const char* e = getenv("KANEFMU_MEMORY_LIMIT");
+    char* end = NULL;
+    double mib = e ? strtod(e, &end) : 0.0;
+    if (!(e && end != e && *end == 0 && mib >= 1.0 && mib < 1e12)) mib = KANEFMU_DEFAULT_MEMORY_MIB;
+    mem_limit = (size_t)(mib * 1048576.0);
+  }
+  return mem_limit;
+}
+
+size_t base_memory_in_use(void) { return mem_in_use; }
+int base_memory_exhausted(void) { return mem_refused; }
+
+const char* base_oom_message(void) {
+  if (mem_refused == 2)
+    snprintf(mem_msg, sizeof mem_msg, "memory limit of %zu MiB reached (KANEFMU_MEMORY_LIMIT sets it)",
+             base_memory_limit() / 1048576);
+  else
+    snprintf(mem_msg, sizeof mem_msg, "out of memory");
+  return mem_msg;
+}
+
+/* malloc/realloc within the budget: `old` bytes become `size` */
+static void* mem_realloc(void* p, size_t old, size_t size) {
+  if (size > old && (size - old > base_memory_limit() || mem_in_use + (size - old) > base_memory_limit())) {
+    mem_refused = 2;
+    return NULL;
+  }
+  void* q = realloc(p, size);
+  if (!q) {
+    if (!mem_refused) mem_refused = 1;
+    return NULL;
+  }
+  mem_in_use = mem_in_use - old + size;
+  return q;
+}
+
+static void mem_free(void* p, size_t size) {
+  if (!p) return;
+  free(p);
+  mem_in_use -= size < mem_in_use ? size : mem_in_use;
+}
+
 /* ---- arena ---- */
 struct base_arena_block {
   base_arena_block* next;
@@ -20,19 +74,21 @@ void base_arena_free(base_arena* a) {
   base_arena_block* b = a->head;
   while (b) {
     base_arena_block* n = b->next;
-    free(b);
+    mem_free(b, sizeof *b + b->size);
     b = n;
   }
   memset(a, 0, sizeof *a);
 }
 
 void* base_arena_alloc(base_arena* a, size_t size) {
+  if (size > SIZE_MAX - 15) return NULL;
   size = (size + 15) & ~(size_t)15;
   base_arena_block* b = a->head;
   if (!b || b->size - b->used < size) {
     size_t bs = 1 << 20;
     if (size > bs / 4) bs = size;
-    b = malloc(sizeof *b + bs);
+    if (bs > SIZE_MAX - sizeof *b) return NULL;
+    b = mem_realloc(NULL, 0, sizeof *b + bs);
     if (!b) return NULL;
     b->size = bs;
     b->used = 0;
@@ -115,30 +171,36 @@ void base_diags_print(const base_diags* d, void* file) {
 }
 
 /* ---- buffer ---- */
-static void buf_reserve(base_buf* b, size_t extra) {
-  if (b->len + extra + 1 <= b->cap) return;
+/* room for `extra` more bytes and the NUL; 0 (and failed set) when there is none */
+static int buf_reserve(base_buf* b, size_t extra) {
+  if (b->failed) return 0;
+  if (extra < SIZE_MAX / 4 - b->len && b->len + extra + 1 <= b->cap) return 1;
   size_t cap = b->cap ? b->cap : 256;
-  while (cap < b->len + extra + 1) cap *= 2;
-  char* d = realloc(b->data, cap);
-  if (!d) abort(); /* out of memory in the generator: nothing sensible remains */
+  while (extra < SIZE_MAX / 4 - b->len && cap < b->len + extra + 1) cap *= 2;
+  char* d = extra < SIZE_MAX / 4 - b->len ? mem_realloc(b->data, b->cap, cap) : NULL;
+  if (!d) {
+    b->failed = 1;
+    return 0;
+  }
   b->data = d;
   b->cap = cap;
+  return 1;
 }
 
 void base_buf_free(base_buf* b) {
-  free(b->data);
+  mem_free(b->data, b->cap);
   memset(b, 0, sizeof *b);
 }
 
 void base_buf_puts(base_buf* b, const char* s) {
   size_t n = strlen(s);
-  buf_reserve(b, n);
+  if (!buf_reserve(b, n)) return;
   memcpy(b->data + b->len, s, n + 1);
   b->len += n;
 }
 
 void base_buf_putc(base_buf* b, char c) {
-  buf_reserve(b, 1);
+  if (!buf_reserve(b, 1)) return;
   b->data[b->len++] = c;
   b->data[b->len] = 0;
 }
@@ -148,8 +210,11 @@ void base_buf_vprintf(base_buf* b, const char* fmt, va_list ap) {
   va_copy(ap2, ap);
   int n = vsnprintf(NULL, 0, fmt, ap2);
   va_end(ap2);
-  if (n < 0) return;
-  buf_reserve(b, (size_t)n);
+  if (n < 0) {
+    b->failed = 1;
+    return;
+  }
+  if (!buf_reserve(b, (size_t)n)) return;
   vsnprintf(b->data + b->len, (size_t)n + 1, fmt, ap);
   b->len += (size_t)n;
 }

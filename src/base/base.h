@@ -6,6 +6,24 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* ---- memory: one policy for the whole generator ----
+ * Nothing aborts and nothing is cut short in silence. Every arena block and every text buffer
+ * counts against one process-wide limit (default KANEFMU_DEFAULT_MEMORY_MIB, or the environment
+ * variable KANEFMU_MEMORY_LIMIT in MiB). An allocation over the limit, or one the system refuses,
+ * gives NULL (arena) or marks the buffer failed (base_buf.failed); the object that hit it keeps the
+ * failure (sym_ctx, vec_sys: their error text) and the stage that owns it reports one error
+ * through base_diags at its boundary, with base_oom_message() naming the limit. The generator is
+ * single-threaded; these counters are not meant for the FMU runtime (templates/ has its own). */
+#define KANEFMU_DEFAULT_MEMORY_MIB 4096
+/* bytes; 0 restores the default (or the environment's) */
+void base_set_memory_limit(size_t bytes);
+size_t base_memory_limit(void);
+size_t base_memory_in_use(void);
+/* whether an allocation has been refused since the last base_set_memory_limit */
+int base_memory_exhausted(void);
+/* "memory limit of 4096 MiB reached (KANEFMU_MEMORY_LIMIT sets it)" or "out of memory" */
+const char* base_oom_message(void);
+
 /* ---- arena: bump allocation, freed all at once ---- */
 typedef struct base_arena_block base_arena_block;
 typedef struct {
@@ -16,7 +34,7 @@ typedef struct {
 
 void base_arena_init(base_arena* a);
 void base_arena_free(base_arena* a);
-/* zeroed, 16-byte aligned; returns NULL only when the system is out of memory */
+/* zeroed, 16-byte aligned; NULL when the memory limit is reached or the system is out of memory */
 void* base_arena_alloc(base_arena* a, size_t size);
 char* base_arena_strdup(base_arena* a, const char* s);
 
@@ -53,9 +71,12 @@ void base_warning(base_diags* d, base_loc loc, const char* fmt, ...)
 void base_diags_print(const base_diags* d, void* file /* FILE* */);
 
 /* ---- growable text buffer ---- */
+/* after a failed allocation the buffer keeps what it had, ignores every later write and has
+ * failed set: the writer checks it once, at its stage's boundary */
 typedef struct {
   char* data;
   size_t len, cap;
+  int failed;
 } base_buf;
 
 void base_buf_free(base_buf* b);

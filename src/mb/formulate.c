@@ -10,6 +10,31 @@
 
 static sym_expr* zero(mb_work* w) { return sym_zero(CTX); }
 
+static int failed(mb_work* w) {
+  return (w->diags && w->diags->nerrors) || sym_error(w->ctx) || vec_error(w->vs);
+}
+
+/* the first error of the symbolic engine, at the body the formulation was working on */
+static void report(mb_work* w, const char* err) {
+  const mdl_model* m = w->m;
+  int mem = base_memory_exhausted();
+  base_loc loc = {m->file, 0, 0};
+  if (w->at >= 0 && w->at < m->nbodies) {
+    loc = m->bodies[w->at].loc;
+    base_error(w->diags, mem ? BASE_ERR_MEMORY : BASE_ERR_MATH, loc,
+               "forming the equations of motion at body '%s': %s", m->bodies[w->at].name, err);
+  } else {
+    base_error(w->diags, mem ? BASE_ERR_MEMORY : BASE_ERR_MATH, loc,
+               "forming the equations of motion: %s", err);
+  }
+}
+
+/* an allocation of this file failed */
+static int oom(mb_work* w) {
+  report(w, base_oom_message());
+  return 0;
+}
+
 /* ---- Step 0: frames and geometry from the joint description (Tables 1, 3, 4) ---- */
 
 /* rows of a right-handed rotation by q about axis i */
@@ -142,6 +167,12 @@ static void composite(mb_work* w, int b) {
   int np = 0;
   sym_expr** pm = malloc((size_t)(m->nbodies + 1) * sizeof *pm);
   sym_expr*(*px)[3] = malloc((size_t)(m->nbodies + 1) * sizeof *px);
+  if (!pm || !px) {
+    free(pm);
+    free(px);
+    oom(w);
+    return;
+  }
   pm[np] = wb->mass;
   memcpy(px[np], wb->cm, sizeof px[np]);
   np++;
@@ -162,6 +193,11 @@ static void composite(mb_work* w, int b) {
       continue;
     }
     sym_expr** t = malloc((size_t)np * sizeof *t);
+    if (!t) {
+      oom(w);
+      bi->composite_cm[k] = zero(w);
+      continue;
+    }
     for (int p = 0; p < np; p++) t[p] = sym_mul(CTX, pm[p], px[p][k]);
     bi->composite_cm[k] = sym_const(CTX, sym_div(CTX, sym_addn(CTX, np, t), mc));
     free(t);
@@ -240,6 +276,10 @@ static void table7(mb_work* w, int b) {
   sym_vec wA = wa ? wa->w : vec_zero();
   sym_vec aA = wa ? wa->arem : vec_zero();
   wb->wi = base_arena_alloc(&w->sys->arena, (size_t)(n ? n : 1) * sizeof *wb->wi);
+  if (!wb->wi) {
+    oom(w);
+    return;
+  }
   mb_rot_cat cat = w->sys->bodies[b].rot_cat;
   if (cat == MB_ROT_NONE) {
     wb->w = wA;
@@ -287,6 +327,10 @@ static void table9(mb_work* w, int b) {
   mb_trans_cat cat = w->sys->bodies[b].trans_cat;
   wb->vi = base_arena_alloc(&w->sys->arena, (size_t)(n ? n : 1) * sizeof *wb->vi);
   wb->native = base_arena_alloc(&w->sys->arena, (size_t)(n ? n : 1) * sizeof *wb->native);
+  if (!wb->vi || !wb->native || !wb->wi) {
+    oom(w);
+    return;
+  }
   wb->wB = vec_interm(VS, vec_express(VS, wb->w, B));
   sym_vec aB = vec_interm(VS, vec_express(VS, wb->arem, B));
   /* R^B = «(alpha_rem . B) x B + w' x (w' x B)» */
@@ -480,12 +524,14 @@ static void dynamics(mb_work* w) {
   sym_expr*** Mt = calloc((size_t)n * n, sizeof *Mt); /* term lists per entry */
   int* Mn = calloc((size_t)n * n, sizeof *Mn);
   int nb = w->m->nbodies;
-  for (int i = 0; i < n * n; i++) Mt[i] = malloc((size_t)(2 * nb + 1) * sizeof **Mt);
-  sym_expr*** fterms = malloc((size_t)n * sizeof *fterms);
-  int* fn = calloc((size_t)n, sizeof *fn);
-  for (int i = 0; i < n; i++) fterms[i] = malloc((size_t)(4 * nb + 1) * sizeof **fterms);
-  sym_vec* Iw = malloc((size_t)n * sizeof *Iw);
-  sym_vec* mv = malloc((size_t)n * sizeof *mv);
+  sym_expr*** fterms = calloc((size_t)n + 1, sizeof *fterms);
+  int* fn = calloc((size_t)n + 1, sizeof *fn);
+  sym_vec* Iw = malloc((size_t)(n + 1) * sizeof *Iw);
+  sym_vec* mv = malloc((size_t)(n + 1) * sizeof *mv);
+  int ok = Mt && Mn && fterms && fn && Iw && mv;
+  for (int i = 0; ok && i < n * n; i++) ok = (Mt[i] = malloc((size_t)(2 * nb + 1) * sizeof **Mt)) != NULL;
+  for (int i = 0; ok && i < n; i++) ok = (fterms[i] = malloc((size_t)(4 * nb + 1) * sizeof **fterms)) != NULL;
+  if (!ok) nb = 0, oom(w);
   for (int b = 0; b < nb; b++) {
     mb_work_body* wb = &w->wb[b];
     int has_m = !sym_is_zero(wb->mprime);
@@ -534,15 +580,15 @@ static void dynamics(mb_work* w) {
       }
     }
   }
-  for (int i = 0; i < n; i++) {
+  for (int i = 0; ok && i < n; i++) {
     sys->f[i] = sym_addn(CTX, fn[i], fterms[i]);
     for (int j = i; j < n; j++) {
       sym_expr* e = sym_addn(CTX, Mn[i * n + j], Mt[i * n + j]);
       sys->M[i * n + j] = sys->M[j * n + i] = e;
     }
   }
-  for (int i = 0; i < n * n; i++) free(Mt[i]);
-  for (int i = 0; i < n; i++) free(fterms[i]);
+  for (int i = 0; Mt && i < n * n; i++) free(Mt[i]);
+  for (int i = 0; fterms && i < n; i++) free(fterms[i]);
   free(Mt);
   free(Mn);
   free(fterms);
@@ -552,9 +598,14 @@ static void dynamics(mb_work* w) {
 }
 
 /* ---- symbolic solve of M u' = f: LDL^T in a minimum-degree order ---- */
-static void min_degree_order(int n, const sym_expr* const* M, int* order, int* fill) {
+static int min_degree_order(int n, const sym_expr* const* M, int* order, int* fill) {
   char* adj = calloc((size_t)n * n, 1);
   char* done = calloc((size_t)n, 1);
+  if (!adj || !done) {
+    free(adj);
+    free(done);
+    return 0;
+  }
   for (int i = 0; i < n; i++)
     for (int j = 0; j < n; j++) adj[i * n + j] = i != j && !sym_is_zero(M[i * n + j]);
   *fill = 0;
@@ -584,6 +635,24 @@ static void min_degree_order(int n, const sym_expr* const* M, int* order, int* f
   *fill /= 2;
   free(adj);
   free(done);
+  return 1;
+}
+
+/* a pivot of the mass matrix is exactly zero: the dof moves nothing that has mass or inertia */
+static void singular(mb_work* w, int dof) {
+  const mdl_dof* d = &w->m->dofs[dof];
+  const mdl_body* b = &w->m->bodies[d->body];
+  if (d->is_rotation)
+    base_error(w->diags, BASE_ERR_MATH, d->loc,
+               "the mass matrix is singular: rotation '%s' of body '%s' turns no mass or inertia; "
+               "give '%s' or a body it carries an inertia about the axis or a mass off it, or "
+               "remove the dof",
+               d->name, b->name, b->name);
+  else
+    base_error(w->diags, BASE_ERR_MATH, d->loc,
+               "the mass matrix is singular: translation '%s' of body '%s' moves no mass; give "
+               "'%s' or a body it carries a mass, or remove the dof",
+               d->name, b->name, b->name);
 }
 
 static void solve(mb_work* w) {
@@ -591,7 +660,10 @@ static void solve(mb_work* w) {
   int n = sys->n;
   if (!n) return;
   sys->order = base_arena_alloc(&sys->arena, (size_t)n * sizeof *sys->order);
-  min_degree_order(n, (const sym_expr* const*)sys->M, sys->order, &sys->fill);
+  if (!sys->order || !min_degree_order(n, (const sym_expr* const*)sys->M, sys->order, &sys->fill)) {
+    oom(w);
+    return;
+  }
   sys->nzeros = 0;
   for (int i = 0; i < n * n; i++) sys->nzeros += sym_is_zero(sys->M[i]);
   const int* o = sys->order;
@@ -599,8 +671,16 @@ static void solve(mb_work* w) {
   sym_expr** L = sys->L = base_arena_alloc(&sys->arena, (size_t)n * n * sizeof *L);
   sym_expr** W = calloc((size_t)n * n, sizeof *W);
   sym_expr** invD = sys->invD = base_arena_alloc(&sys->arena, (size_t)n * sizeof *invD);
-  for (int i = 0; i < n * n; i++) L[i] = zero(w);
+  for (int i = 0; L && i < n * n; i++) L[i] = zero(w);
   sym_expr** t = malloc((size_t)(n + 1) * sizeof *t);
+  sym_expr** y = calloc((size_t)n, sizeof *y);
+  if (!L || !W || !invD || !t || !y) {
+    free(W);
+    free(t);
+    free(y);
+    oom(w);
+    return;
+  }
   for (int j = 0; j < n; j++) {
     for (int i = j; i < n; i++) {
       int m = 0;
@@ -610,6 +690,13 @@ static void solve(mb_work* w) {
           t[m++] = sym_neg(CTX, sym_mul(CTX, L[i * n + k], W[j * n + k]));
       sym_expr* s = sym_interm(CTX, sym_addn(CTX, m, t));
       if (i == j) {
+        if (sym_is_zero(s)) {
+          singular(w, o[j]);
+          free(W);
+          free(t);
+          free(y);
+          return;
+        }
         invD[j] = sym_interm(CTX, sym_div(CTX, sym_one(CTX), s));
         L[j * n + j] = sym_one(CTX);
         W[j * n + j] = s;
@@ -620,7 +707,6 @@ static void solve(mb_work* w) {
     }
   }
   /* forward, diagonal, backward */
-  sym_expr** y = calloc((size_t)n, sizeof *y);
   for (int i = 0; i < n; i++) {
     int m = 0;
     t[m++] = sys->f[o[i]];
@@ -641,11 +727,14 @@ static void solve(mb_work* w) {
   free(y);
 }
 
-/* bodies whose unit vectors an expression uses */
-static void frames_used(const mdl_ast* a, int* out, int* n, int cap) {
+static void ensure_frame(mb_work* w, int b, char* state);
+
+/* the frames of the bodies whose unit vectors an expression of body b uses, however many */
+static void ensure_frames_used(mb_work* w, const mdl_ast* a, int b, char* state) {
   if (!a) return;
-  if (a->kind == MDL_NAME && a->ref == MDL_REF_UNIT && a->index >= 0 && *n < cap) out[(*n)++] = a->index;
-  for (int k = 0; k < a->n; k++) frames_used(a->a[k], out, n, cap);
+  if (a->kind == MDL_NAME && a->ref == MDL_REF_UNIT && a->index >= 0 && a->index != b)
+    ensure_frame(w, a->index, state);
+  for (int k = 0; k < a->n; k++) ensure_frames_used(w, a->a[k], b, state);
 }
 
 /* frames in dependency order: a joint's rot and ref may be written in the unit vectors of any
@@ -661,17 +750,20 @@ static void ensure_frame(mb_work* w, int b, char* state) {
   }
   state[b] = 1;
   if (mb->parent >= 0) ensure_frame(w, mb->parent, state);
-  int used[64], n = 0;
-  frames_used(mb->d_rot, used, &n, 32);
-  frames_used(mb->d_ref, used, &n, 64);
-  for (int k = 0; k < n; k++)
-    if (used[k] != b) ensure_frame(w, used[k], state);
-  if (!w->diags || !w->diags->nerrors) setup_frame(w, b);
+  ensure_frames_used(w, mb->d_rot, b, state);
+  ensure_frames_used(w, mb->d_ref, b, state);
+  if (!w->diags || !w->diags->nerrors) {
+    setup_frame(w, b);
+    if (!w->wb[b].frame)
+      base_error(w->diags, vec_error(w->vs) && base_memory_exhausted() ? BASE_ERR_MEMORY : BASE_ERR_LIMIT,
+                 mb->loc, "cannot make the frame of body '%s': %s", mb->name,
+                 vec_error(w->vs) ? vec_error(w->vs) : "no frame");
+  }
   state[b] = 2;
 }
 
 /* ---- driver ---- */
-mb_system* mb_formulate(const mdl_model* m, base_diags* diags) {
+static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   double t0 = base_now_ms();
   mb_system* sys = calloc(1, sizeof *sys);
   if (!sys) return NULL;
@@ -707,6 +799,7 @@ mb_system* mb_formulate(const mdl_model* m, base_diags* diags) {
 
   mb_work work = {0};
   mb_work* w = &work;
+  w->at = -1;
   w->sys = sys;
   w->m = m;
   w->ctx = ctx;
@@ -714,45 +807,65 @@ mb_system* mb_formulate(const mdl_model* m, base_diags* diags) {
   w->diags = diags;
   w->N = vec_root(sys->vs, "N");
   w->wb = calloc((size_t)(m->nbodies + 1), sizeof *w->wb);
+  char* state = calloc((size_t)m->nbodies + 1, 1);
+  if (!w->wb || !state || !sys->q || !sys->u || !sys->qdot || !sys->udot || !sys->f || !sys->M ||
+      !sys->bodies || !sys->outputs || sym_error(ctx) || vec_error(sys->vs)) {
+    base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
+               "forming the equations of motion: %s", base_oom_message());
+    free(w->wb);
+    free(state);
+    mb_free(sys);
+    return NULL;
+  }
   w->gravity = m->gravity ? vec_express(VS, mb_eval_vector(w, m->gravity, NULL), w->N) : vec_zero();
   for (int b = 0; b < m->nbodies; b++) {
     sys->bodies[b].name = m->bodies[b].name;
     sys->bodies[b].parent = m->bodies[b].parent;
     sys->bodies[b].fixed_into = -1;
   }
-  char* state = calloc((size_t)m->nbodies + 1, 1);
   for (int b = 0; b < m->nbodies; b++) ensure_frame(w, b, state);
   free(state);
-  for (int b = 0; b < m->nbodies && !(diags && diags->nerrors); b++) setup_geometry(w, b);
+  for (int b = 0; b < m->nbodies && !failed(w); b++) setup_geometry(w, w->at = b);
   /* later steps assume every frame and vector is in place */
   if ((diags && diags->nerrors) || vec_error(sys->vs) || sym_error(ctx)) {
-    if (!(diags && diags->nerrors)) {
-      const char* e = vec_error(sys->vs) ? vec_error(sys->vs) : sym_error(ctx);
-      base_error(diags, BASE_ERR_MATH, (base_loc){m->file, 0, 0}, "%s", e);
-    }
+    if (!(diags && diags->nerrors)) report(w, vec_error(sys->vs) ? vec_error(sys->vs) : sym_error(ctx));
     free(w->wb);
     mb_free(sys);
     return NULL;
   }
-  for (int b = m->nbodies - 1; b >= 0; b--) composite(w, b);
-  for (int b = 0; b < m->nbodies; b++) {
+  /* each step stops at the first failure; w->at is the body it was working on */
+  for (int b = m->nbodies - 1; b >= 0 && !failed(w); b--) composite(w, w->at = b);
+  for (int b = 0; b < m->nbodies && !failed(w); b++) {
+    w->at = b;
     table7(w, b);
     table9(w, b);
     kinematics(w, b);
   }
-  loads(w);
-  dynamics(w);
-  solve(w);
-  for (int k = 0; k < m->noutputs; k++) sys->outputs[k] = mb_eval_scalar(w, m->outputs[k].expr, NULL);
+  w->at = -1;
+  if (!failed(w)) loads(w);
+  if (!failed(w)) dynamics(w);
+  if (!failed(w)) solve(w);
+  for (int k = 0; k < m->noutputs && !failed(w); k++)
+    sys->outputs[k] = mb_eval_scalar(w, m->outputs[k].expr, NULL);
   free(w->wb);
-  const char* err = sym_error(ctx);
-  if (!err) err = vec_error(sys->vs);
-  if (err) base_error(diags, BASE_ERR_MATH, (base_loc){m->file, 0, 0}, "%s", err);
+  if (!(diags && diags->nerrors)) {
+    const char* err = sym_error(ctx);
+    if (!err) err = vec_error(sys->vs);
+    if (err) report(w, err);
+  }
   if (diags && diags->nerrors) {
     mb_free(sys);
     return NULL;
   }
   sys->generation_ms = base_now_ms() - t0;
+  return sys;
+}
+
+mb_system* mb_formulate(const mdl_model* m, base_diags* diags) {
+  /* every failure is an error in a diagnostics list; without the caller's, in a local one */
+  base_diags local = {0};
+  mb_system* sys = formulate(m, diags ? diags : &local);
+  base_diags_free(&local);
   return sys;
 }
 

@@ -40,6 +40,7 @@ typedef struct {
   const vec_frame* N;
   mb_work_body* wb; /* nbodies */
   base_diags* diags;
+  int at; /* the body being worked on (for the place of an error), -1 for none */
   sym_vec gravity;
 } mb_work;
 

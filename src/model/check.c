@@ -1,3 +1,4 @@
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -590,6 +591,20 @@ int mdl_check_expr(mdl_reader* rd, mdl_ast* e, base_loc start, mdl_type want, co
     else
       fail(&c, BASE_ERR_TYPE, start, "%s must be a scalar, but this is a vector", cx->what);
     return -1;
+  }
+  return 0;
+}
+
+int mdl_check_finite(mdl_reader* rd, mdl_ast* const* e, int n, const char* what,
+                     const char* const* parts) {
+  for (int k = 0; k < n; k++) {
+    if (!e[k]) continue;
+    double v = mdl_eval_const(rd->m, e[k]);
+    if (!isfinite(v)) {
+      mdl_err(rd, BASE_ERR_MATH, start_of(e[k]), "%s: %s = %s is not a finite number", what,
+              parts[k], isnan(v) ? "nan" : v > 0 ? "inf" : "-inf");
+      return -1;
+    }
   }
   return 0;
 }

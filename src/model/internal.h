@@ -204,6 +204,11 @@ typedef struct {
 /* resolves every name of e, types every node and checks the result has type `want`; `start` is
  * where the expression begins. Returns 0, or -1 after reporting one error. */
 int mdl_check_expr(mdl_reader* rd, mdl_ast* e, base_loc start, mdl_type want, const mdl_cx* cx);
+/* n constant values (a position, the inertia): each must evaluate to a finite number; the first
+ * that does not is an error at its place, named by `parts` ("x", "y", "z" or "Ixx", ...).
+ * Returns 0 when all are finite. */
+int mdl_check_finite(mdl_reader* rd, mdl_ast* const* e, int n, const char* what,
+                     const char* const* parts);
 /* the body whose axes are parallel to b's: climbs while joints have no rotation (-1 = N) */
 int mdl_frame_root(const mdl_model* m, int b);
 

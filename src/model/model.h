@@ -146,6 +146,14 @@ typedef struct {
   double* u_start;     /* ndofs: start values of the speeds */
 } mdl_model;
 
+/* limits on what is read, each reported with its value and the place that breaks it: the file's
+ * size (checked before reading, and while reading what has no size, like a pipe), the bodies, the
+ * dofs, and the other elements (parameters, inputs, points, forces, outputs, initial, small) */
+#define MDL_MAX_FILE_BYTES (64u << 20)
+#define MDL_MAX_BODIES 4096
+#define MDL_MAX_DOFS 4096
+#define MDL_MAX_ITEMS 65536
+
 /* reads, schema-validates and checks a model file. Returns NULL with errors in diags on any
  * error; warnings (e.g. inertia violating the triangle inequality) are added to diags too. */
 mdl_model* mdl_read_file(const char* path, base_diags* diags);

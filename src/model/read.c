@@ -3,7 +3,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <libxml/parser.h>
 #include <libxml/tree.h>
@@ -353,7 +355,8 @@ static void on_xml_error(void* ud, xmlErrorPtr err) {
   snprintf(msg, sizeof msg, "%s", err->message ? err->message : "malformed XML");
   strip_newline(msg);
   const mdl_text* t = &rd->r.text;
-  base_loc l = {t->diag_path, err->line, err->int2};
+  /* a place is always given: the start of the file when libxml2 has none */
+  base_loc l = {t->diag_path, err->line >= 1 ? err->line : 1, err->line >= 1 ? err->int2 : 1};
   if (err->line >= 1 && err->line <= t->nlines && err->int2 >= 1) {
     size_t ls = t->line_start[err->line - 1], off = ls + (size_t)err->int2 - 1;
     if (off > t->len) off = t->len;
@@ -370,6 +373,19 @@ static void on_xml_error(void* ud, xmlErrorPtr err) {
       while (i > ls && t->text[i] != '&') i--;
       if (t->text[i] == '&') l = mdl_text_loc(t, i, 1);
       snprintf(msg, sizeof msg, "a bare '&': write '&' as &amp; and '<' as &lt;");
+    } else if (err->code == XML_ERR_ATTRIBUTE_REDEFINED && err->str1) {
+      /* libxml2 stops at the end of the tag: point at the second `name=` instead */
+      const char* nm = (const char*)err->str1;
+      size_t k = strlen(nm), first = 0, at = 0, i = off < t->len ? off : t->len;
+      while (i > ls && t->text[i] != '<') i--;
+      for (size_t j = i; j + k < off && j + k < t->len; j++)
+        if (memcmp(t->text + j, nm, k) == 0 && (t->text[j + k] == '=' || t->text[j + k] == ' ') &&
+            j > 0 && (t->text[j - 1] == ' ' || t->text[j - 1] == '\n' || t->text[j - 1] == '\t')) {
+          if (!first) first = j + 1;
+          else at = j;
+        }
+      if (at) l = mdl_text_loc(t, at, 1);
+      snprintf(msg, sizeof msg, "attribute '%s' is given twice", nm);
     } else if (err->code == XML_ERR_LT_IN_ATTRIBUTE) {
       snprintf(msg, sizeof msg, "'<' in an attribute value: write it as &lt;");
     }
@@ -602,6 +618,9 @@ static void add_dof(reader* rd, int body, int is_rot, int slot, const char* name
                     int* out) {
   mdl_model* m = rd->r.m;
   int i = m->ndofs++;
+  if (i == MDL_MAX_DOFS)
+    mdl_err(&rd->r, BASE_ERR_LIMIT, loc, "too many dofs: '%s' is dof %d, the limit is %d", name,
+            i + 1, MDL_MAX_DOFS);
   mdl_dof* f = &m->dofs[i];
   f->name = name;
   f->body = body;
@@ -726,7 +745,16 @@ static void declare_all(reader* rd) {
         if (is(j, "translation")) ndof++;
         if (is(j, "rotation")) ndof += 3;
       }
+      if (m->nbodies == MDL_MAX_BODIES + 1)
+        mdl_err(&rd->r, BASE_ERR_LIMIT, el_loc(rd, c),
+                "too many bodies: this is body %d, the limit is %d", m->nbodies, MDL_MAX_BODIES);
     }
+    int nitems = m->nparams + m->ninputs + rd->nuser_points + m->nloads + m->noutputs +
+                 rd->ninitial_el + rd->nsmall_el;
+    if (nitems == MDL_MAX_ITEMS + 1)
+      mdl_err(&rd->r, BASE_ERR_LIMIT, el_loc(rd, c),
+              "too many elements: this is element %d besides the bodies, the limit is %d", nitems,
+              MDL_MAX_ITEMS);
   }
   m->npoints = 1 + 2 * m->nbodies + rd->nuser_points;
   m->params = alloc_array(rd, m->nparams, sizeof *m->params);
@@ -1009,25 +1037,24 @@ static void cross3(double out[3], const double a[3], const double b[3]) {
   out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-/* a constant vector fixed in one frame, as a unit 3-vector; -1 when zero */
+/* a constant vector fixed in one frame, as a unit 3-vector; -1 when zero, -2 when not finite */
 static int unit_value(double u[3], const mdl_model* m, const mdl_ast* e) {
   if (mdl_eval_any(u, m, e) != 1) return -1;
   double n = norm3(u);
-  if (!(n > 0) || !isfinite(n)) return -1;
+  if (!isfinite(n)) return -2;
+  if (!(n > 0)) return -1;
   for (int k = 0; k < 3; k++) u[k] /= n;
   return 0;
 }
 
+static const char* const xyz[3] = {"x", "y", "z"};
+
 static void check_inertia(reader* rd, const mdl_body* b, base_loc l) {
+  static const char* const parts[6] = {"Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"};
   double I[6], lam[3];
-  for (int k = 0; k < 6; k++) {
-    I[k] = mdl_eval_const(rd->r.m, b->inertia[k]);
-    if (!isfinite(I[k])) {
-      mdl_err(&rd->r, BASE_ERR_MATH, b->inertia[k]->loc,
-              "inertia of body '%s': value %d is not a finite number", b->name, k + 1);
-      return;
-    }
-  }
+  if (mdl_check_finite(&rd->r, b->inertia, 6, whatf(rd, "inertia of body '%s'", b->name), parts))
+    return;
+  for (int k = 0; k < 6; k++) I[k] = mdl_eval_const(rd->r.m, b->inertia[k]);
   mdl_sym3_eig(lam, I);
   double scale = fmax(fabs(lam[0]), fabs(lam[2]));
   double tol = 1e-9 * scale;
@@ -1060,12 +1087,16 @@ static void read_body(reader* rd, int bi) {
       mdl_err(&rd->r, BASE_ERR_MATH, st[0], "mass of body '%s' is negative (%g)", b->name, mass);
   }
   cx.what = whatf(rd, "cm of body '%s'", b->name);
-  if (expr_attr(rd, el, "cm", 3, MDL_SCALAR, &cx, b->cm, st) == 0)
+  rc = expr_attr(rd, el, "cm", 3, MDL_SCALAR, &cx, b->cm, st);
+  if (rc == 0)
     for (int k = 0; k < 3; k++) b->cm[k] = num_node(rd, 0, b->loc);
+  if (rc > 0) mdl_check_finite(&rd->r, b->cm, 3, cx.what, xyz);
   for (int k = 0; k < 3; k++) m->points[b->cm_point].at[k] = b->cm[k];
   cx.what = whatf(rd, "joint of body '%s'", b->name);
-  if (expr_attr(rd, el, "joint", 3, MDL_SCALAR, &cx, b->joint, st) == 0)
+  rc = expr_attr(rd, el, "joint", 3, MDL_SCALAR, &cx, b->joint, st);
+  if (rc == 0)
     for (int k = 0; k < 3; k++) b->joint[k] = num_node(rd, 0, b->loc);
+  if (rc > 0) mdl_check_finite(&rd->r, b->joint, 3, cx.what, xyz);
   cx.what = whatf(rd, "inertia of body '%s'", b->name);
   rc = expr_attr(rd, el, "inertia", 6, MDL_SCALAR, &cx, b->inertia, st);
   if (rc == 0)
@@ -1087,8 +1118,10 @@ static void read_body(reader* rd, int bi) {
       nt++;
       continue;
     }
-    if (unit_value(dirs[nt], m, b->trans_dir[nt]) < 0) {
-      mdl_err(&rd->r, BASE_ERR_MATH, st[0], "direction of translation '%s' is zero", dof);
+    int uv = unit_value(dirs[nt], m, b->trans_dir[nt]);
+    if (uv < 0) {
+      mdl_err(&rd->r, BASE_ERR_MATH, st[0], "direction of translation '%s' is %s", dof,
+              uv == -2 ? "not finite" : "zero");
       dirs_ok = 0;
     } else if (dirs_ok && nt == 1) {
       double x[3];
@@ -1123,12 +1156,16 @@ static void read_body(reader* rd, int bi) {
   dcx.what = whatf(rd, "ref of body '%s'", b->name);
   int hf = expr_attr(rd, rel, "ref", 1, MDL_VECTOR, &dcx, &b->d_ref, &fst);
   if (hr < 0 || hf < 0) return;
-  if (hr > 0 && unit_value(rot, m, b->d_rot) < 0) {
-    mdl_err(&rd->r, BASE_ERR_MATH, rst, "rot of body '%s' is zero", b->name);
+  int uv = hr > 0 ? unit_value(rot, m, b->d_rot) : 0;
+  if (uv < 0) {
+    mdl_err(&rd->r, BASE_ERR_MATH, rst, "rot of body '%s' is %s", b->name,
+            uv == -2 ? "not finite" : "zero");
     return;
   }
-  if (hf > 0 && unit_value(ref, m, b->d_ref) < 0) {
-    mdl_err(&rd->r, BASE_ERR_MATH, fst, "ref of body '%s' is zero", b->name);
+  uv = hf > 0 ? unit_value(ref, m, b->d_ref) : 0;
+  if (uv < 0) {
+    mdl_err(&rd->r, BASE_ERR_MATH, fst, "ref of body '%s' is %s", b->name,
+            uv == -2 ? "not finite" : "zero");
     return;
   }
   double x[3];
@@ -1154,7 +1191,8 @@ static void read_points(reader* rd) {
     p->body = b < -1 ? -1 : b;
     mdl_cx cx = cx_make(whatf(rd, "position of point '%s'", p->name), 0);
     base_loc st[3];
-    expr_attr(rd, el, "at", 3, MDL_SCALAR, &cx, p->at, st);
+    if (expr_attr(rd, el, "at", 3, MDL_SCALAR, &cx, p->at, st) > 0)
+      mdl_check_finite(&rd->r, p->at, 3, cx.what, xyz);
   }
 }
 
@@ -1206,6 +1244,11 @@ static void read_loads(reader* rd) {
     cx.what = str_printf(
         rd, l->kind == MDL_FORCE ? "vector of force '%s'" : "vector of moment '%s'", l->name);
     expr_attr(rd, el, "vector", 1, MDL_VECTOR, &cx, &l->expr, &st);
+    /* on N alone it moves nothing: said, since it is most likely a body name left out */
+    if (b == -1 && l->reaction == -2)
+      mdl_warn(&rd->r, attr_loc(rd, el, "body"),
+               "%s '%s' acts on N and has no reaction body: it has no effect on the model", kind,
+               l->name);
   }
 }
 
@@ -1283,7 +1326,10 @@ static void read_rest(reader* rd) {
   if (rd->gravity_el) {
     mdl_cx cx = cx_make("gravity", MDL_ALLOW_UNITS);
     cx.frame = -1;
-    expr_attr(rd, rd->gravity_el, "vector", 1, MDL_VECTOR, &cx, &m->gravity, &st);
+    double g[3];
+    if (expr_attr(rd, rd->gravity_el, "vector", 1, MDL_VECTOR, &cx, &m->gravity, &st) > 0 &&
+        mdl_eval_any(g, m, m->gravity) == 1 && !(isfinite(g[0]) && isfinite(g[1]) && isfinite(g[2])))
+      mdl_err(&rd->r, BASE_ERR_MATH, st, "gravity is not finite (%g, %g, %g)", g[0], g[1], g[2]);
   }
   for (int k = 0; k < rd->nsmall_el; k++) {
     mdl_span sp;
@@ -1359,12 +1405,17 @@ mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags
   memcpy(copy, text, len + 1);
   mdl_text_init(&rd.r.text, &m->arena, copy, len, path, m->file);
 
+  if (strspn(copy, " \t\r\n") == len) {
+    base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1},
+               "the model file is empty (a model is a <model> element)");
+    goto fail;
+  }
   xmlSetStructuredErrorFunc(&rd, on_xml_error);
   rd.doc = xmlReadMemory(copy, (int)len, path, NULL, XML_PARSE_NONET);
   xmlSetStructuredErrorFunc(NULL, NULL);
   if (!rd.doc || rd.xml_failed) {
     if (!rd.xml_failed)
-      base_error(diags, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "XML: cannot parse the model");
+      base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1}, "XML: cannot parse the model");
     goto fail;
   }
   rd.root = xmlDocGetRootElement(rd.doc);
@@ -1408,6 +1459,16 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags) {
     base_error(diags, BASE_ERR_IO, (base_loc){path, 0, 0}, "cannot open: %s", strerror(errno));
     return NULL;
   }
+  const size_t limit = MDL_MAX_FILE_BYTES;
+  struct stat st;
+  if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && (uintmax_t)st.st_size > limit) {
+    fclose(f);
+    base_error(diags, BASE_ERR_LIMIT, (base_loc){path, 0, 0},
+               "model file too large: %jd bytes, the limit is %zu (%zu MiB)", (intmax_t)st.st_size,
+               limit, limit >> 20);
+    return NULL;
+  }
+  /* what has no size (a pipe, a device) is read up to the limit and no further */
   char* s = NULL;
   size_t n = 0, cap = 0;
   for (;;) {
@@ -1424,6 +1485,14 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags) {
     }
     size_t k = fread(s + n, 1, 65536, f);
     n += k;
+    if (n > limit) {
+      free(s);
+      fclose(f);
+      base_error(diags, BASE_ERR_LIMIT, (base_loc){path, 0, 0},
+                 "model file too large: more than %zu bytes (%zu MiB), the limit", limit,
+                 limit >> 20);
+      return NULL;
+    }
     if (k < 65536) break;
   }
   int err = ferror(f);
@@ -1435,8 +1504,15 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags) {
   }
   s[n] = 0;
   if (memchr(s, 0, n)) {
+    size_t at = (size_t)((char*)memchr(s, 0, n) - s);
+    int line = 1, col = 1;
+    for (size_t i = 0; i < at; i++) {
+      if (s[i] == '\n') line++, col = 1;
+      else col++;
+    }
     free(s);
-    base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1}, "not a text file (contains NUL)");
+    base_error(diags, BASE_ERR_INPUT, (base_loc){path, line, col},
+               "not a text file (contains a NUL byte)");
     return NULL;
   }
   mdl_model* m = mdl_read_string(s, path, diags);

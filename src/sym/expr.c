@@ -164,7 +164,7 @@ sym_expr* sym_intern_node(sym_ctx* ctx, int kind, int fn, double num, uint32_t n
                           sym_expr* const* args, int32_t index) {
   uint64_t h = node_hash(kind, fn, num, n, args, index);
   if (2 * (ctx->table_n + 1) > ctx->table_cap) table_grow(ctx);
-  if (!ctx->table_cap) return sym_fail(ctx, "out of memory");
+  if (!ctx->table_cap) return sym_fail(ctx, base_oom_message());
   uint32_t i = (uint32_t)h & (ctx->table_cap - 1);
   while (ctx->table[i]) {
     sym_expr* e = ctx->table[i];
@@ -172,7 +172,7 @@ sym_expr* sym_intern_node(sym_ctx* ctx, int kind, int fn, double num, uint32_t n
     i = (i + 1) & (ctx->table_cap - 1);
   }
   sym_expr* e = base_arena_alloc(&ctx->arena, sizeof *e + n * sizeof(sym_expr*));
-  if (!e) return ctx->nan ? sym_fail(ctx, "out of memory") : NULL;
+  if (!e) return ctx->nan ? sym_fail(ctx, base_oom_message()) : NULL;
   e->id = ctx->next_id++;
   e->kind = (uint8_t)kind;
   e->fn = (uint8_t)fn;
@@ -381,6 +381,13 @@ static sym_expr* group_constant_coefs(sym_ctx* ctx, term_pair* tp, size_t w, dou
   char* used = calloc(w, 1);
   sym_expr** out = malloc((w + 1) * sizeof *out);
   sym_expr** cs = malloc(w * sizeof *cs);
+  if (!used || !out || !cs) {
+    free(g);
+    free(used);
+    free(out);
+    free(cs);
+    return sym_fail(ctx, base_oom_message());
+  }
   size_t no = 0;
   for (size_t i = 0; i < ng;) {
     size_t j = i;
@@ -415,7 +422,7 @@ sym_expr* sym_addn(sym_ctx* ctx, int n, sym_expr* const* terms) {
     cap += terms[i]->kind == SYM_ADD ? terms[i]->n : 1;
   }
   term_pair* tp = malloc((cap ? cap : 1) * sizeof *tp);
-  if (!tp) return sym_fail(ctx, "out of memory");
+  if (!tp) return sym_fail(ctx, base_oom_message());
   double cst = 0.0;
   size_t m = 0;
   for (int i = 0; i < n; i++) {
@@ -458,7 +465,7 @@ sym_expr* sym_addn(sym_ctx* ctx, int n, sym_expr* const* terms) {
     sym_expr** args = malloc(w * sizeof *args);
     if (!args) {
       free(tp);
-      return sym_fail(ctx, "out of memory");
+      return sym_fail(ctx, base_oom_message());
     }
     for (size_t i = 0; i < w; i++) args[i] = scale_term(ctx, tp[i].term, tp[i].coef);
     r = sym_intern_node(ctx, SYM_ADD, 0, cst, (uint32_t)w, args, 0);
@@ -508,7 +515,7 @@ sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
     cap += fs[i]->kind == SYM_MUL ? fs[i]->n : 1;
   }
   factor_pair* fp = malloc((cap ? cap : 1) * sizeof *fp);
-  if (!fp) return sym_fail(ctx, "out of memory");
+  if (!fp) return sym_fail(ctx, base_oom_message());
   size_t m = 0;
   for (int i = 0; i < n; i++) {
     sym_expr* e = fs[i];
@@ -557,7 +564,10 @@ sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
       sym_expr* s = b->kind == SYM_ADD ? b : (b->kind == SYM_SYMBOL && b->def && b->def->kind == SYM_ADD && b->fn == SYM_INTERM ? b->def : NULL);
       if (!s || fp[i].ex != 1.0 || b->small != 0) continue;
       sym_expr** keep = malloc((s->n + 1) * sizeof *keep);
-      if (!keep) break;
+      if (!keep) {
+        free(fp);
+        return sym_fail(ctx, base_oom_message());
+      }
       int nk = 0;
       for (uint32_t k = 0; k < s->n; k++)
         if (s->args[k]->small == 0) keep[nk++] = s->args[k];
@@ -570,7 +580,10 @@ sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
       free(keep);
       if (b != s) t = sym_interm(ctx, t);
       sym_expr** f = malloc((w + 1) * sizeof *f);
-      if (!f) break;
+      if (!f) {
+        free(fp);
+        return sym_fail(ctx, base_oom_message());
+      }
       for (size_t k = 0; k < w; k++) f[k] = k == i ? t : make_pow(ctx, fp[k].base, fp[k].ex);
       f[w] = sym_num(ctx, coef);
       sym_expr* r = sym_muln(ctx, (int)w + 1, f);
@@ -590,7 +603,7 @@ sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
     sym_expr** t = malloc((s->n + 1) * sizeof *t);
     if (!t) {
       free(fp);
-      return sym_fail(ctx, "out of memory");
+      return sym_fail(ctx, base_oom_message());
     }
     for (uint32_t k = 0; k < s->n; k++) t[k] = sym_neg(ctx, s->args[k]);
     t[s->n] = sym_num(ctx, -s->num);
@@ -602,7 +615,7 @@ sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
     sym_expr** args = malloc(w * sizeof *args);
     if (!args) {
       free(fp);
-      return sym_fail(ctx, "out of memory");
+      return sym_fail(ctx, base_oom_message());
     }
     for (size_t i = 0; i < w; i++) args[i] = make_pow(ctx, fp[i].base, fp[i].ex);
     r = sym_intern_node(ctx, SYM_MUL, 0, coef, (uint32_t)w, args, 0);
@@ -649,7 +662,7 @@ sym_expr* sym_powi(sym_ctx* ctx, sym_expr* base, double ex) {
                      (base->kind == SYM_POW && base->args[1]->kind == SYM_NUM))) {
     if (base->kind == SYM_POW) return sym_powi(ctx, base->args[0], base->args[1]->num * ex);
     sym_expr** f = malloc((base->n + 1) * sizeof *f);
-    if (!f) return sym_fail(ctx, "out of memory");
+    if (!f) return sym_fail(ctx, base_oom_message());
     for (uint32_t k = 0; k < base->n; k++) f[k] = sym_powi(ctx, base->args[k], ex);
     f[base->n] = sym_num(ctx, pow(base->num, ex));
     sym_expr* r = sym_muln(ctx, (int)base->n + 1, f);

@@ -1,11 +1,12 @@
 /* sym/vec: vectors and dyadics over a frame tree, direction cosines through the tree */
 #include "sym/vec.h"
 
+#include "sym/expr_internal.h"
+
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define VEC_MAX_FRAMES 4096
 
 typedef struct {
   int a, b; /* frame ids, -1 = empty */
@@ -15,8 +16,7 @@ typedef struct {
 struct vec_sys {
   sym_ctx* ctx;
   base_arena arena;
-  vec_frame* frames[VEC_MAX_FRAMES];
-  int nframes;
+  int nframes; /* frames are in the arena; ids count them */
   cos_entry* cache;
   int cache_cap, cache_n;
   int interm_cosines;
@@ -47,9 +47,20 @@ static void vfail(vec_sys* s, const char* msg) {
   if (!s->err[0]) snprintf(s->err, sizeof s->err, "%s", msg);
 }
 
+/* an allocation failed: the system keeps the error (vec_error), the caller's stage reports it */
+static sym_vec vec_oom(vec_sys* s) {
+  vfail(s, base_oom_message());
+  return vec_zero();
+}
+
+static sym_expr* vec_oom_scalar(vec_sys* s) {
+  vfail(s, base_oom_message());
+  return sym_fail(s->ctx, base_oom_message());
+}
+
 static const vec_frame* add_frame(vec_sys* s, const char* name, const vec_frame* parent,
                                   sym_expr* const R[9]) {
-  if (s->nframes >= VEC_MAX_FRAMES) {
+  if (s->nframes == INT_MAX) {
     vfail(s, "too many frames");
     return NULL;
   }
@@ -58,7 +69,10 @@ static const vec_frame* add_frame(vec_sys* s, const char* name, const vec_frame*
     return NULL;
   }
   vec_frame* f = base_arena_alloc(&s->arena, sizeof *f);
-  if (!f) return NULL;
+  if (!f) {
+    vfail(s, base_oom_message());
+    return NULL;
+  }
   f->id = s->nframes;
   f->name = base_arena_strdup(&s->arena, name);
   f->parent = parent;
@@ -66,7 +80,7 @@ static const vec_frame* add_frame(vec_sys* s, const char* name, const vec_frame*
   f->sys = s;
   for (int k = 0; k < 9; k++)
     f->R[k] = R ? R[k] : (k % 4 == 0 ? sym_one(s->ctx) : sym_zero(s->ctx));
-  s->frames[s->nframes++] = f;
+  s->nframes++;
   return f;
 }
 
@@ -194,7 +208,7 @@ static sym_vec vec_make(vec_sys* s, vec_term* tmp, int n) {
   sym_vec v = {0, NULL};
   if (!w) return v;
   vec_term* st = base_arena_alloc(&s->arena, (size_t)w * sizeof *st);
-  if (!st) return v;
+  if (!st) return vec_oom(s);
   memcpy(st, tmp, (size_t)w * sizeof *st);
   v.n = w;
   v.t = st;
@@ -223,7 +237,7 @@ sym_vec vec_add(vec_sys* s, sym_vec a, sym_vec b) {
   if (!a.n) return b;
   if (!b.n) return a;
   vec_term* t = malloc((size_t)(a.n + b.n) * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   memcpy(t, a.t, (size_t)a.n * sizeof *t);
   memcpy(t + a.n, b.t, (size_t)b.n * sizeof *t);
   sym_vec r = vec_make(s, t, a.n + b.n);
@@ -235,7 +249,7 @@ sym_vec vec_scale(vec_sys* s, sym_expr* k, sym_vec v) {
   if (sym_is_one(k)) return v;
   if (!v.n) return v;
   vec_term* t = malloc((size_t)v.n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   for (int i = 0; i < v.n; i++) t[i] = (vec_term){sym_mul(s->ctx, k, v.t[i].c), v.t[i].f, v.t[i].i};
   sym_vec r = vec_make(s, t, v.n);
   free(t);
@@ -250,7 +264,7 @@ sym_expr* vec_dot(vec_sys* s, sym_vec a, sym_vec b) {
   int n = a.n * b.n;
   if (!n) return sym_zero(c);
   sym_expr** t = malloc((size_t)n * sizeof *t);
-  if (!t) return sym_zero(c);
+  if (!t) return vec_oom_scalar(s);
   int m = 0;
   for (int i = 0; i < a.n; i++)
     for (int j = 0; j < b.n; j++) {
@@ -269,7 +283,7 @@ sym_vec vec_cross(vec_sys* s, sym_vec a, sym_vec b) {
   int cap = 3 * a.n * b.n;
   if (!cap) return vec_zero();
   vec_term* t = malloc((size_t)cap * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int p = 0; p < a.n; p++)
     for (int q = 0; q < b.n; q++) {
@@ -296,7 +310,7 @@ sym_vec vec_cross(vec_sys* s, sym_vec a, sym_vec b) {
 sym_vec vec_express(vec_sys* s, sym_vec v, const vec_frame* f) {
   if (!v.n) return v;
   vec_term* t = malloc((size_t)(3 * v.n) * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int p = 0; p < v.n; p++) {
     if (v.t[p].f == f) {
@@ -321,7 +335,7 @@ sym_expr* vec_comp(vec_sys* s, sym_vec v, const vec_frame* f, int i) {
 sym_vec vec_map(vec_sys* s, sym_vec v, vec_coef_fn fn, void* ud) {
   if (!v.n) return v;
   vec_term* t = malloc((size_t)v.n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   for (int i = 0; i < v.n; i++) t[i] = (vec_term){fn(ud, s->ctx, v.t[i].c), v.t[i].f, v.t[i].i};
   sym_vec r = vec_make(s, t, v.n);
   free(t);
@@ -370,7 +384,10 @@ static sym_dyad dyad_make(vec_sys* s, dyad_term* tmp, int n) {
   sym_dyad d = {0, NULL};
   if (!w) return d;
   dyad_term* st = base_arena_alloc(&s->arena, (size_t)w * sizeof *st);
-  if (!st) return d;
+  if (!st) {
+    vfail(s, base_oom_message());
+    return d;
+  }
   memcpy(st, tmp, (size_t)w * sizeof *st);
   d.n = w;
   d.t = st;
@@ -398,7 +415,10 @@ sym_dyad dyad_outer(vec_sys* s, sym_vec a, sym_vec b) {
   int n = a.n * b.n;
   if (!n) return dyad_zero();
   dyad_term* t = malloc((size_t)n * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   int m = 0;
   for (int i = 0; i < a.n; i++)
     for (int j = 0; j < b.n; j++)
@@ -413,7 +433,10 @@ sym_dyad dyad_add(vec_sys* s, sym_dyad a, sym_dyad b) {
   if (!a.n) return b;
   if (!b.n) return a;
   dyad_term* t = malloc((size_t)(a.n + b.n) * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   memcpy(t, a.t, (size_t)a.n * sizeof *t);
   memcpy(t + a.n, b.t, (size_t)b.n * sizeof *t);
   sym_dyad d = dyad_make(s, t, a.n + b.n);
@@ -424,7 +447,10 @@ sym_dyad dyad_add(vec_sys* s, sym_dyad a, sym_dyad b) {
 sym_dyad dyad_scale(vec_sys* s, sym_expr* k, sym_dyad d) {
   if (!d.n || sym_is_one(k)) return d;
   dyad_term* t = malloc((size_t)d.n * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   for (int i = 0; i < d.n; i++) {
     t[i] = d.t[i];
     t[i].c = sym_mul(s->ctx, k, d.t[i].c);
@@ -438,7 +464,7 @@ sym_vec vec_dot_dyad(vec_sys* s, sym_vec v, sym_dyad d) {
   int n = v.n * d.n;
   if (!n) return vec_zero();
   vec_term* t = malloc((size_t)n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int p = 0; p < v.n; p++)
     for (int q = 0; q < d.n; q++) {
@@ -456,7 +482,7 @@ sym_vec dyad_dot_vec(vec_sys* s, sym_dyad d, sym_vec v) {
   int n = v.n * d.n;
   if (!n) return vec_zero();
   vec_term* t = malloc((size_t)n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int q = 0; q < d.n; q++)
     for (int p = 0; p < v.n; p++) {
@@ -493,7 +519,10 @@ sym_dyad dyad_express(vec_sys* s, sym_dyad d, const vec_frame* f) {
 sym_dyad dyad_interm(vec_sys* s, sym_dyad d) {
   if (!d.n) return d;
   dyad_term* t = malloc((size_t)d.n * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   for (int i = 0; i < d.n; i++) {
     t[i] = d.t[i];
     t[i].c = sym_interm(s->ctx, d.t[i].c);

@@ -1,0 +1,8 @@
+<?xml version="1.0"?>
+<model name="t">
+  <body name="arm" parent="N" mass="1" cm="0, 0, -1" inertia="1, 1, 1, 0, 0, 0">
+    <rotation dofs="h" axes="1"/>
+  </body>
+  <parameter name="big" value="1e308"/>
+  <point name="P" body="arm" at="0, 0, big*10 - big*10"/>
+</model>
