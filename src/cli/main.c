@@ -1,6 +1,7 @@
 /* kanefmu: the command line */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +15,9 @@
 #include "mb/mb.h"
 #include "model/model.h"
 
+/* exit codes (docs/cli.md): 0 done, 1 the model or the build failed, 2 the command line is wrong */
+enum { EXIT_MODEL = 1, EXIT_USAGE = 2 };
+
 static void usage(FILE* f) {
   fprintf(f,
           "usage: kanefmu <command> MODEL [options]\n"
@@ -23,7 +27,40 @@ static void usage(FILE* f) {
           "  eqs MODEL [-o DIR]        the generated C (DIR/model.c) and a listing of the\n"
           "                            equations (DIR/equations.txt); DIR defaults to .\n"
           "  stats MODEL               one line of JSON: sizes, operation counts, timing\n"
-          "  --version                 the version\n");
+          "  --version                 the version\n"
+          "\n"
+          "MODEL is a kanefmu model file (.xml) or a URDF robot (root element <robot>).\n"
+          "kanefmu COMMAND --help lists the options of a command. Exit status: 0 done,\n"
+          "1 the model or the build failed, 2 the command line is wrong.\n");
+}
+
+/* options every command takes, and those of URDF files */
+static const char common_help[] =
+    "  -v                    print each stage (derive, generate, compile, zip) and its time\n"
+    "  -q                    no warnings (errors are still printed)\n"
+    "  -h, --help            this help\n"
+    "URDF files (docs/urdf.md):\n"
+    "  --floating-base       the root link moves freely (6 DOF); default: fixed to N\n"
+    "  --gravity X,Y,Z       gravity in m/s2 (default 0,0,-9.81)\n"
+    "  --snap EPS            rpy angles within EPS rad of a multiple of pi/2 are taken as\n"
+    "                        that multiple (default 5e-5; 0: never)\n"
+    "  --friction-speed V    Coulomb friction f*u/sqrt(u^2+V^2) (default 0.01)\n"
+    "  --pose LINK           the pose of LINK as outputs (repeatable)\n";
+
+static void command_help(const char* cmd) {
+  if (!strcmp(cmd, "build"))
+    printf("usage: kanefmu build MODEL -o NAME.fmu [options]\n\n"
+           "Builds an FMI 2.0 FMU (Model Exchange and Co-Simulation) from MODEL.\n\n"
+           "  -o NAME.fmu           the FMU to write (required; never the model itself)\n");
+  else if (!strcmp(cmd, "eqs"))
+    printf("usage: kanefmu eqs MODEL [-o DIR] [options]\n\n"
+           "Writes the generated C (DIR/model.c) and a listing of the equations\n"
+           "(DIR/equations.txt).\n\n"
+           "  -o DIR                the directory (default .; created if missing)\n");
+  else
+    printf("usage: kanefmu stats MODEL [options]\n\n"
+           "Prints one line of JSON: sizes, operation counts, generation time.\n\n");
+  printf("%s", common_help);
 }
 
 /* writes text to path through a temporary file and a rename, so no partial file is left */
@@ -54,46 +91,133 @@ static int write_atomic(const char* path, const char* text, size_t n, base_diags
   return 0;
 }
 
-static int fail(base_diags* d) {
-  base_diags_print(d, stderr);
-  base_diags_free(d);
-  return 1;
-}
-
 typedef struct {
   const char* model_path;
   const char* out;
+  int verbose, quiet;
+  mdl_urdf_options urdf;
+  const char* pose[64];
 } args;
 
-static int parse_args(int argc, char** argv, args* a) {
+static const args* g_args; /* the command's options, for printing (-v, -q) */
+
+/* prints diagnostics (warnings only without -q) and frees them */
+static void print_diags(base_diags* d) {
+  int quiet = g_args && g_args->quiet;
+  for (int i = 0; i < d->n; i++) {
+    if (quiet && d->items[i].is_warning) continue;
+    base_diags one = {&d->items[i], 1, 1, !d->items[i].is_warning};
+    base_diags_print(&one, stderr);
+  }
+  base_diags_free(d);
+}
+
+static int fail(base_diags* d) {
+  print_diags(d);
+  return EXIT_MODEL;
+}
+
+/* -v: one line per stage */
+static void stage(const char* name, double ms) {
+  if (g_args && g_args->verbose) fprintf(stderr, "kanefmu: %-8s %9.1f ms\n", name, ms);
+}
+
+static void on_build_progress(void* ctx, const char* what, double ms) {
+  (void)ctx;
+  if (ms >= 0)
+    stage(what, ms);
+  else if (g_args && (g_args->verbose || !strcmp(what, "slow")))
+    fprintf(stderr, "kanefmu: %s\n",
+            !strcmp(what, "slow") ? "still compiling the generated C (large models take minutes)"
+                                  : what);
+}
+
+static int usage_error(const char* fmt, const char* what) {
+  fprintf(stderr, "kanefmu: error: ");
+  fprintf(stderr, fmt, what);
+  fprintf(stderr, "\n(kanefmu --help lists the commands; kanefmu COMMAND --help the options)\n");
+  return EXIT_USAGE;
+}
+
+static int parse_number(const char* s, double* v) {
+  char* end;
+  *v = strtod(s, &end);
+  return end != s && *end == 0 && isfinite(*v);
+}
+
+/* 0 to go on, -1 after --help, else the exit status of a usage error */
+static int parse_args(const char* cmd, int argc, char** argv, args* a) {
   memset(a, 0, sizeof *a);
+  a->urdf.pose_links = a->pose;
   for (int i = 2; i < argc; i++) {
-    if (!strcmp(argv[i], "-o") && i + 1 < argc) {
-      a->out = argv[++i];
-    } else if (argv[i][0] == '-') {
-      fprintf(stderr, "kanefmu: error: unknown option '%s'\n", argv[i]);
-      return 1;
+    const char* o = argv[i];
+    int has_value = i + 1 < argc;
+    if (!strcmp(o, "-h") || !strcmp(o, "--help")) {
+      command_help(cmd);
+      return -1;
+    } else if (!strcmp(o, "-v")) {
+      a->verbose = 1;
+    } else if (!strcmp(o, "-q")) {
+      a->quiet = 1;
+    } else if (!strcmp(o, "--floating-base")) {
+      a->urdf.floating_base = 1;
+    } else if (!strcmp(o, "-o") || !strcmp(o, "--gravity") || !strcmp(o, "--snap") ||
+               !strcmp(o, "--friction-speed") || !strcmp(o, "--pose")) {
+      if (!has_value || !argv[i + 1][0])
+        return usage_error("option '%s' needs a value", o);
+      const char* v = argv[++i];
+      double x;
+      if (!strcmp(o, "-o")) {
+        if (!strcmp(cmd, "stats")) return usage_error("%s takes no -o", cmd);
+        a->out = v;
+      } else if (!strcmp(o, "--gravity")) {
+        char tail;
+        if (sscanf(v, "%lf,%lf,%lf%c", &a->urdf.gravity[0], &a->urdf.gravity[1],
+                   &a->urdf.gravity[2], &tail) != 3)
+          return usage_error("--gravity needs three numbers X,Y,Z, not '%s'", v);
+        a->urdf.gravity_set = 1;
+      } else if (!strcmp(o, "--snap")) {
+        if (!parse_number(v, &x) || x < 0 || x > 0.1)
+          return usage_error("--snap needs an angle from 0 to 0.1 rad, not '%s'", v);
+        a->urdf.snap = x;
+        a->urdf.snap_set = 1;
+      } else if (!strcmp(o, "--friction-speed")) {
+        if (!parse_number(v, &x) || !(x > 0))
+          return usage_error("--friction-speed needs a positive speed, not '%s'", v);
+        a->urdf.friction_speed = x;
+      } else {
+        if (a->urdf.npose_links == (int)(sizeof a->pose / sizeof *a->pose))
+          return usage_error("too many --pose options (%s)", v);
+        a->pose[a->urdf.npose_links++] = v;
+      }
+    } else if (o[0] == '-' && o[1]) {
+      return usage_error("unknown option '%s'", o);
     } else if (!a->model_path) {
-      a->model_path = argv[i];
+      a->model_path = o;
     } else {
-      fprintf(stderr, "kanefmu: error: more than one model given ('%s')\n", argv[i]);
-      return 1;
+      return usage_error("more than one model given ('%s')", o);
     }
   }
-  if (!a->model_path) {
-    fprintf(stderr, "kanefmu: error: no model file given\n");
-    usage(stderr);
-    return 1;
-  }
+  if (!a->model_path) return usage_error("%s: no model file given", cmd);
   return 0;
+}
+
+/* the same file (an output must never replace the model it is made from) */
+static int same_file(const char* a, const char* b) {
+  struct stat sa, sb;
+  return stat(a, &sa) == 0 && stat(b, &sb) == 0 && sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
 /* the model and its equations; NULL with the errors in d. The model is kept even then: the
  * diagnostics point into it (file names), so it is freed after they are printed */
-static mb_system* formulate(const char* path, mdl_model** model, base_diags* d) {
-  *model = mdl_read_file(path, d);
+static mb_system* formulate(const args* a, mdl_model** model, base_diags* d) {
+  double t0 = base_now_ms();
+  mdl_read_options ro = {&a->urdf};
+  *model = mdl_read_file_opts(a->model_path, &ro, d);
   if (!*model) return NULL;
-  return mb_formulate(*model, d);
+  mb_system* s = mb_formulate(*model, d);
+  if (s) stage("derive", base_now_ms() - t0);
+  return s;
 }
 
 static int fail_model(base_diags* d, mdl_model* m) {
@@ -102,16 +226,13 @@ static int fail_model(base_diags* d, mdl_model* m) {
   return rc;
 }
 
-static void print_warnings(base_diags* d) {
-  if (d->n) base_diags_print(d, stderr);
-  base_diags_free(d);
-}
+static void print_warnings(base_diags* d) { print_diags(d); }
 
 static int cmd_stats(const args* a) {
   base_diags d = {0};
   double t0 = base_now_ms();
   mdl_model* m;
-  mb_system* s = formulate(a->model_path, &m, &d);
+  mb_system* s = formulate(a, &m, &d);
   if (!s) return fail_model(&d, m);
   sym_opcount c = emit_count_derivatives(s);
   double ms = base_now_ms() - t0;
@@ -130,7 +251,7 @@ static int cmd_stats(const args* a) {
 static int cmd_eqs(const args* a) {
   base_diags d = {0};
   mdl_model* m;
-  mb_system* s = formulate(a->model_path, &m, &d);
+  mb_system* s = formulate(a, &m, &d);
   if (!s) return fail_model(&d, m);
   const char* dir = a->out ? a->out : ".";
   if (mkdir(dir, 0755) != 0 && errno != EEXIST) {
@@ -146,42 +267,53 @@ static int cmd_eqs(const args* a) {
   base_buf code = {0}, listing = {0};
   char guid[39];
   emit_cgen_stats st;
-  int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
+  /* the output paths outlive the diagnostics that name them */
+  size_t n = strlen(dir) + 32;
+  char* p1 = malloc(n);
+  char* p2 = malloc(n);
+  snprintf(p1, n, "%s/model.c", dir);
+  snprintf(p2, n, "%s/equations.txt", dir);
+  int rc = 0;
+  if (same_file(p1, a->model_path) || same_file(p2, a->model_path))
+    rc = base_error(&d, BASE_ERR_IO, (base_loc){a->model_path, 0, 0},
+                    "the output would overwrite the model; choose another -o") != BASE_OK;
+  double t0 = base_now_ms();
+  if (!rc) rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
   if (!rc) {
+    stage("generate", base_now_ms() - t0);
     mb_listing(&listing, s);
     base_buf_printf(&listing,
                     "\noperation counts of kf_derivatives: %ld adds, %ld multiplies, %ld divides, "
                     "%ld function calls, %ld assignments\n",
                     st.derivatives.adds, st.derivatives.muls, st.derivatives.divs,
                     st.derivatives.funs, st.derivatives.assigns);
-    size_t n = strlen(dir) + 32;
-    char* p1 = malloc(n);
-    char* p2 = malloc(n);
-    snprintf(p1, n, "%s/model.c", dir);
-    snprintf(p2, n, "%s/equations.txt", dir);
     rc = write_atomic(p1, code.data, code.len, &d) || write_atomic(p2, listing.data, listing.len, &d);
     if (rc) unlink(p1);
-    free(p1);
-    free(p2);
   }
   base_buf_free(&code);
   base_buf_free(&listing);
   base_arena_free(&arena);
   mb_free(s);
-  if (rc) return fail_model(&d, m);
-  print_warnings(&d);
-  mdl_free(m);
-  return 0;
+  if (rc) rc = fail_model(&d, m);
+  else {
+    print_warnings(&d);
+    mdl_free(m);
+  }
+  free(p1);
+  free(p2);
+  return rc;
 }
 
 static int cmd_build(const args* a) {
   base_diags d = {0};
-  if (!a->out) {
-    fprintf(stderr, "kanefmu: error: build needs -o NAME.fmu\n");
-    return 1;
+  if (!a->out) return usage_error("%s needs -o NAME.fmu", "build");
+  if (same_file(a->out, a->model_path)) {
+    base_error(&d, BASE_ERR_IO, (base_loc){a->out, 0, 0},
+               "the output would overwrite the model %s; choose another -o", a->model_path);
+    return fail(&d);
   }
   mdl_model* m;
-  mb_system* s = formulate(a->model_path, &m, &d);
+  mb_system* s = formulate(a, &m, &d);
   if (!s) return fail_model(&d, m);
   base_arena arena;
   base_arena_init(&arena);
@@ -190,17 +322,20 @@ static int cmd_build(const args* a) {
   base_buf code = {0}, md = {0}, doc = {0}, listing = {0};
   char guid[39];
   emit_cgen_stats st;
+  double t0 = base_now_ms();
   int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
   if (!rc) rc = emit_modeldesc_write(&md, &d, &t, guid, NULL) != BASE_OK;
   if (!rc) {
     mb_listing(&listing, s);
     emit_docs_write(&doc, &t, listing.data);
+    stage("generate", base_now_ms() - t0);
     fmu_input in;
     memset(&in, 0, sizeof in);
     in.model_identifier = t.model_identifier;
     in.model_c = code.data;
     in.model_description = md.data;
     in.documentation = doc.data;
+    in.progress = on_build_progress;
     rc = fmu_build(a->out, &d, &in) != BASE_OK;
   }
   base_buf_free(&code);
@@ -218,7 +353,7 @@ static int cmd_build(const args* a) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     usage(stderr);
-    return 2;
+    return EXIT_USAGE;
   }
   const char* cmd = argv[1];
   if (!strcmp(cmd, "--version")) {
@@ -231,12 +366,14 @@ int main(int argc, char** argv) {
   }
   args a;
   if (!strcmp(cmd, "stats") || !strcmp(cmd, "eqs") || !strcmp(cmd, "build")) {
-    if (parse_args(argc, argv, &a)) return 2;
+    int pr = parse_args(cmd, argc, argv, &a);
+    if (pr) return pr < 0 ? 0 : pr;
+    g_args = &a;
     if (!strcmp(cmd, "stats")) return cmd_stats(&a);
     if (!strcmp(cmd, "eqs")) return cmd_eqs(&a);
     return cmd_build(&a);
   }
   fprintf(stderr, "kanefmu: error: unknown command '%s'\n", cmd);
   usage(stderr);
-  return 2;
+  return EXIT_USAGE;
 }

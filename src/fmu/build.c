@@ -5,6 +5,8 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -207,9 +209,14 @@ fail:
   return -1;
 }
 
+/* ---- signals: a build stopped by SIGINT/SIGTERM/SIGHUP cleans up first ---- */
+static volatile sig_atomic_t stop_signal;
+static void on_stop_signal(int sig) { stop_signal = sig; }
+
 /* ---- running the compiler ---- */
-/* runs argv, collecting stdout and stderr; returns the exit status, or -1 if it did not run */
-static int run(base_buf* output, const char* dir, char* const* argv) {
+/* runs argv in its own process group, collecting stdout and stderr; returns the exit status, or
+ * -1 if it did not run. A stop signal kills the group and returns -2. */
+static int run(base_buf* output, const char* dir, char* const* argv, const fmu_input* in) {
   int fd[2];
   if (pipe(fd) != 0) return -1;
   pid_t pid = fork();
@@ -219,6 +226,10 @@ static int run(base_buf* output, const char* dir, char* const* argv) {
     return -1;
   }
   if (pid == 0) {
+    setpgid(0, 0);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGHUP, SIG_DFL);
     dup2(fd[1], 1);
     dup2(fd[1], 2);
     close(fd[0]);
@@ -231,9 +242,24 @@ static int run(base_buf* output, const char* dir, char* const* argv) {
     fprintf(stderr, "cannot run %s: %s\n", argv[0], strerror(errno));
     _exit(127);
   }
+  setpgid(pid, pid); /* also here: no window in which a signal finds the child in our group */
   close(fd[1]);
   char chunk[4096];
+  double t0 = base_now_ms();
+  int slow_said = 0;
   for (;;) {
+    if (stop_signal) {
+      kill(-pid, SIGKILL);
+      break;
+    }
+    struct pollfd pf = {fd[0], POLLIN, 0};
+    int pr = poll(&pf, 1, 250);
+    if (pr < 0 && errno != EINTR) break;
+    if (!slow_said && in->progress && base_now_ms() - t0 > 10000) {
+      slow_said = 1;
+      in->progress(in->progress_ctx, "slow", -1);
+    }
+    if (pr <= 0) continue;
     ssize_t n = read(fd[0], chunk, sizeof chunk);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
@@ -243,6 +269,10 @@ static int run(base_buf* output, const char* dir, char* const* argv) {
   int status;
   while (waitpid(pid, &status, 0) < 0)
     if (errno != EINTR) return -1;
+  if (stop_signal) {
+    kill(-pid, SIGKILL); /* what the compiler driver had started, if it outlived it */
+    return -2;
+  }
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
@@ -368,7 +398,25 @@ static int recipe_template_files(char*** out, const char* recipe) {
 }
 
 /* ---- the build ---- */
+static base_code build(const char* out_path, base_diags* diags, const fmu_input* in);
+
 base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in) {
+  static const int sigs[3] = {SIGINT, SIGTERM, SIGHUP};
+  struct sigaction sa, old[3];
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  stop_signal = 0;
+  for (int i = 0; i < 3; i++) sigaction(sigs[i], &sa, &old[i]);
+  base_code rc = build(out_path, diags, in);
+  for (int i = 0; i < 3; i++) sigaction(sigs[i], &old[i], NULL);
+  int sig = stop_signal;
+  stop_signal = 0;
+  if (sig) raise(sig); /* everything is cleaned up: now as the caller would have had it */
+  return rc;
+}
+
+static base_code build(const char* out_path, base_diags* diags, const fmu_input* in) {
   if (!in || !is_c_identifier(in->model_identifier))
     return base_error(diags, BASE_ERR_INPUT, nowhere, "model identifier '%s' is not a C identifier",
                       in && in->model_identifier ? in->model_identifier : "(none)");
@@ -490,7 +538,13 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     goto done_paths;
   }
   made_add(&made, str_printf("%s", so)); /* removed even if the compiler leaves half of it */
-  int status = run(&cc_out, tmpdir, args);
+  double t_cc = base_now_ms();
+  int status = stop_signal ? -2 : run(&cc_out, tmpdir, args, in);
+  if (status == -2) {
+    rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: build interrupted by signal %d", out_path,
+                    (int)stop_signal);
+    goto done_paths;
+  }
   if (status != 0 || !file_exists(so)) {
     char* msg = compiler_messages(cc_out.data, tmpdir);
     rc = base_error(diags, BASE_ERR_IO, nowhere,
@@ -499,6 +553,9 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     free(msg);
     goto done_paths;
   }
+
+  if (in->progress) in->progress(in->progress_ctx, "compile", base_now_ms() - t_cc);
+  double t_zip = base_now_ms();
 
   /* the archive, beside the output so that rename() is atomic */
   tmp_out = str_printf("%s.tmp-XXXXXX", out_path);
@@ -600,10 +657,14 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
   base_code zc = fmu_zip_close(z, diags);
   z = NULL;
   if (!rc) rc = zc;
+  if (!rc && stop_signal)
+    rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: build interrupted by signal %d", out_path,
+                    (int)stop_signal);
   if (!rc && rename(tmp_out, out_path) != 0)
     rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: cannot rename %s onto it: %s", out_path,
                     tmp_out, strerror(errno));
   if (!rc) tmp_out_made = 0;
+  if (!rc && in->progress) in->progress(in->progress_ctx, "zip", base_now_ms() - t_zip);
 
 done_paths:
   free(src_dir);

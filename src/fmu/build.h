@@ -21,11 +21,17 @@ typedef struct {
   const char* cc;            /* NULL: $CC, else "cc" (split at blanks, as make does) */
   const char* const* cflags; /* extra compiler arguments for the recipe's {cflags} */
   int ncflags;
+  /* progress (may be NULL): (ctx, "compile" | "zip", ms) when a stage is done; (ctx, "slow", -1)
+   * once when the compiler has run for more than 10 s */
+  void (*progress)(void* ctx, const char* stage, double ms);
+  void* progress_ctx;
   long long mtime; /* time of the archive entries in s since 1970; 0 with mtime_set 0: */
   int mtime_set;   /* ...SOURCE_DATE_EPOCH if set, else now */
 } fmu_input;
 
-/* builds the FMU at out_path. Errors (with the compiler's messages) go to diags. */
+/* builds the FMU at out_path. Errors (with the compiler's messages) go to diags. SIGINT, SIGTERM
+ * and SIGHUP during the build stop the compiler (its whole process group), remove every temporary
+ * file and directory, and are then raised again with the handlers the caller had. */
 base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in);
 
 /* where the recipe and the runtime sources are: in->templates_dir, $KANEFMU_TEMPLATES or the

@@ -37,6 +37,26 @@ typedef struct {
 base_loc mdl_span_loc(const mdl_span* sp, int i);  /* for the model's ASTs */
 base_loc mdl_span_dloc(const mdl_span* sp, int i); /* for diagnostics */
 
+/* ---- positions of XML start tags in the raw text (read.c; urdf.c uses them too) ---- */
+/* where an element's start tag is: '<' and one past '>' (read.c keeps one in each element's
+ * _private before anything else reads the document) */
+typedef struct {
+  size_t start, end;
+} mdl_elpos;
+
+/* the next start tag from *cursor; it must be `qname` (start tags come in document order) */
+int mdl_xml_find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname,
+                           mdl_elpos* out);
+/* the raw value [*vs, *ve) of attribute `name` in a start tag (and where its name starts) */
+int mdl_xml_find_attr(const char* t, const mdl_elpos* p, const char* name, size_t* vs, size_t* ve,
+                      size_t* name_start);
+
+/* ---- URDF (urdf.c): a <robot> document converted into the text of a kanefmu model ---- */
+/* root: the <robot> element (an xmlNode*, indexed by read.c); appends the model's XML to out.
+ * Returns 0, or -1 with errors (file:line:col in the URDF) in d. */
+int mdl_urdf_convert(base_buf* out, void* root, const mdl_text* text, const mdl_urdf_options* o,
+                     base_diags* d);
+
 /* ---- lexer ---- */
 typedef enum {
   MDL_TOK_END,

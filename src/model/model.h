@@ -146,11 +146,35 @@ typedef struct {
   double* u_start;     /* ndofs: start values of the speeds */
 } mdl_model;
 
+/* how a URDF file (root element <robot>, docs/urdf.md) becomes a model; zero-initialised fields
+ * take the defaults given */
+typedef struct {
+  int floating_base;     /* the root link gets a 6-DOF free joint (default: fixed to N) */
+  int gravity_set;       /* gravity[] given; default 9.81 m/s2 along -z */
+  double gravity[3];
+  int snap_set;          /* snap given; default MDL_URDF_SNAP */
+  double snap;           /* rpy angles within this of a multiple of pi/2 become that multiple */
+  double friction_speed; /* Coulomb friction's smoothing speed; 0: MDL_URDF_FRICTION_SPEED */
+  const char* const* pose_links; /* links whose pose becomes outputs */
+  int npose_links;
+} mdl_urdf_options;
+
+#define MDL_URDF_SNAP 5e-5
+#define MDL_URDF_FRICTION_SPEED 1e-2
+
+typedef struct {
+  const mdl_urdf_options* urdf; /* NULL: defaults */
+} mdl_read_options;
+
 /* reads, schema-validates and checks a model file. Returns NULL with errors in diags on any
  * error; warnings (e.g. inertia violating the triangle inequality) are added to diags too. */
 mdl_model* mdl_read_file(const char* path, base_diags* diags);
 /* the same from a string (tests); `path` is used in messages */
 mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags);
+/* the same with options (NULL: defaults) */
+mdl_model* mdl_read_file_opts(const char* path, const mdl_read_options* o, base_diags* diags);
+mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_read_options* o,
+                                base_diags* diags);
 void mdl_free(mdl_model* m);
 
 /* evaluates a scalar AST that uses numbers and parameters only (NAN if it uses anything else) */

@@ -16,11 +16,6 @@
 #define KANEFMU_SCHEMA_DIR "."
 #endif
 
-/* where an element's start tag is in the raw text: '<' and one past '>' */
-typedef struct {
-  size_t start, end;
-} elpos;
-
 typedef struct {
   mdl_reader r;
   xmlDoc* doc;
@@ -47,7 +42,7 @@ static size_t skip_past(const char* t, size_t n, size_t i, const char* marker) {
 }
 
 /* finds the next start tag from *cursor; it must be `qname` (start tags come in document order) */
-static int find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname, elpos* out) {
+int mdl_xml_find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname, mdl_elpos* out) {
   size_t i = *cursor;
   while (i < n) {
     if (t[i] != '<') {
@@ -104,10 +99,10 @@ static void index_elements(reader* rd, xmlNode* node, size_t* cursor) {
       snprintf(qname, sizeof qname, "%s:%s", (const char*)c->ns->prefix, (const char*)c->name);
     else
       snprintf(qname, sizeof qname, "%s", (const char*)c->name);
-    elpos p;
+    mdl_elpos p;
     c->_private = NULL;
-    if (find_start_tag(rd->r.text.text, rd->r.text.len, cursor, qname, &p)) {
-      elpos* q = base_arena_alloc(arena(rd), sizeof *q);
+    if (mdl_xml_find_start_tag(rd->r.text.text, rd->r.text.len, cursor, qname, &p)) {
+      mdl_elpos* q = base_arena_alloc(arena(rd), sizeof *q);
       if (q) *q = p;
       c->_private = q;
     }
@@ -116,7 +111,7 @@ static void index_elements(reader* rd, xmlNode* node, size_t* cursor) {
 }
 
 /* the value of attribute `name` in a start tag: [*vs, *ve) */
-static int find_attr(const char* t, const elpos* p, const char* name, size_t* vs, size_t* ve,
+int mdl_xml_find_attr(const char* t, const mdl_elpos* p, const char* name, size_t* vs, size_t* ve,
                      size_t* name_start) {
   size_t i = p->start + 1, end = p->end, k = strlen(name);
   while (i < end && !is_ws(t[i]) && t[i] != '>' && t[i] != '/') i++;
@@ -231,7 +226,7 @@ static int decode_attr(reader* rd, size_t vs, size_t ve, mdl_span* sp) {
 }
 
 static size_t el_offset(reader* rd, const xmlNode* el) {
-  const elpos* p = el->_private;
+  const mdl_elpos* p = el->_private;
   if (p) return p->start;
   long line = xmlGetLineNo(el);
   if (line > 0 && line <= rd->r.text.nlines) return rd->r.text.line_start[line - 1];
@@ -247,9 +242,9 @@ static int get_attr(reader* rd, xmlNode* el, const char* name, mdl_span* sp) {
   if (!v) return 0;
   memset(sp, 0, sizeof *sp);
   sp->text = &rd->r.text;
-  const elpos* p = el->_private;
+  const mdl_elpos* p = el->_private;
   size_t vs, ve;
-  if (!(p && find_attr(rd->r.text.text, p, name, &vs, &ve, NULL) &&
+  if (!(p && mdl_xml_find_attr(rd->r.text.text, p, name, &vs, &ve, NULL) &&
         decode_attr(rd, vs, ve, sp) == 0 && strcmp(sp->s, (const char*)v) == 0)) {
     /* the raw text does not show the value (entities): every byte at the element start */
     sp->s = base_arena_strdup(arena(rd), (const char*)v);
@@ -275,9 +270,9 @@ static base_loc attr_loc(reader* rd, xmlNode* el, const char* name) {
 
 /* where an attribute's name is (for "no such attribute") */
 static base_loc attr_name_loc(reader* rd, xmlNode* el, const char* name) {
-  const elpos* p = el->_private;
+  const mdl_elpos* p = el->_private;
   size_t vs, ve, ns;
-  if (p && find_attr(rd->r.text.text, p, name, &vs, &ve, &ns))
+  if (p && mdl_xml_find_attr(rd->r.text.text, p, name, &vs, &ve, &ns))
     return mdl_text_loc(&rd->r.text, ns, 0);
   return el_loc(rd, el);
 }
@@ -1332,7 +1327,32 @@ void mdl_free(mdl_model* m) {
   free(m);
 }
 
+/* a URDF document: converted into a model's text, which is read as any model file. Diagnostics of
+ * that second reading would point into the converted text, so they keep only the file name. */
+static mdl_model* read_urdf(reader* rd, const char* path, const mdl_read_options* o) {
+  base_diags* d = rd->r.d;
+  base_buf conv = {0};
+  int rc = mdl_urdf_convert(&conv, rd->root, &rd->r.text, o ? o->urdf : NULL, d);
+  xmlFreeDoc(rd->doc);
+  mdl_names_free(&rd->r.names);
+  mdl_free(rd->r.m);
+  if (rc < 0) {
+    base_buf_free(&conv);
+    return NULL;
+  }
+  int n0 = d->n;
+  mdl_model* m = mdl_read_string(conv.data, path, d);
+  base_buf_free(&conv);
+  for (int i = n0; i < d->n; i++) d->items[i].loc.line = d->items[i].loc.col = 0;
+  return m;
+}
+
 mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags) {
+  return mdl_read_string_opts(text, path, NULL, diags);
+}
+
+mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_read_options* o,
+                                base_diags* diags) {
   base_diags local;
   memset(&local, 0, sizeof local);
   if (!diags) diags = &local;
@@ -1374,6 +1394,13 @@ mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags
   }
   size_t cursor = 0;
   index_elements(&rd, rd.root, &cursor);
+  if (!xmlStrcmp(rd.root->name, BAD_CAST "robot") && !rd.root->ns) {
+    m = read_urdf(&rd, path, o);
+    if (!m && diags->nerrors == nerr0)
+      base_error(diags, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "cannot read the URDF file");
+    if (diags == &local) base_diags_free(&local);
+    return m;
+  }
   if (validate(&rd) < 0) goto fail;
 
   m->name = attr_str(&rd, rd.root, "name", "");
@@ -1403,6 +1430,10 @@ fail:
 }
 
 mdl_model* mdl_read_file(const char* path, base_diags* diags) {
+  return mdl_read_file_opts(path, NULL, diags);
+}
+
+mdl_model* mdl_read_file_opts(const char* path, const mdl_read_options* o, base_diags* diags) {
   FILE* f = fopen(path, "rb");
   if (!f) {
     base_error(diags, BASE_ERR_IO, (base_loc){path, 0, 0}, "cannot open: %s", strerror(errno));
@@ -1439,7 +1470,7 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags) {
     base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1}, "not a text file (contains NUL)");
     return NULL;
   }
-  mdl_model* m = mdl_read_string(s, path, diags);
+  mdl_model* m = mdl_read_string_opts(s, path, o, diags);
   free(s);
   return m;
 }
