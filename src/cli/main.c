@@ -210,9 +210,9 @@ static int same_file(const char* a, const char* b) {
 
 /* the model and its equations; NULL with the errors in d. The model is kept even then: the
  * diagnostics point into it (file names), so it is freed after they are printed */
-static mb_system* formulate(const args* a, mdl_model** model, base_diags* d) {
+static mb_system* formulate(const args* a, mdl_model** model, base_diags* d, base_buf* converted) {
   double t0 = base_now_ms();
-  mdl_read_options ro = {&a->urdf};
+  mdl_read_options ro = {&a->urdf, converted};
   *model = mdl_read_file_opts(a->model_path, &ro, d);
   if (!*model) return NULL;
   mb_system* s = mb_formulate(*model, d);
@@ -232,7 +232,7 @@ static int cmd_stats(const args* a) {
   base_diags d = {0};
   double t0 = base_now_ms();
   mdl_model* m;
-  mb_system* s = formulate(a, &m, &d);
+  mb_system* s = formulate(a, &m, &d, NULL);
   if (!s) return fail_model(&d, m);
   sym_opcount c = emit_count_derivatives(s);
   double ms = base_now_ms() - t0;
@@ -251,8 +251,12 @@ static int cmd_stats(const args* a) {
 static int cmd_eqs(const args* a) {
   base_diags d = {0};
   mdl_model* m;
-  mb_system* s = formulate(a, &m, &d);
-  if (!s) return fail_model(&d, m);
+  base_buf converted = {0}; /* a URDF file's model, written as DIR/model.xml */
+  mb_system* s = formulate(a, &m, &d, &converted);
+  if (!s) {
+    base_buf_free(&converted);
+    return fail_model(&d, m);
+  }
   const char* dir = a->out ? a->out : ".";
   if (mkdir(dir, 0755) != 0 && errno != EEXIST) {
     base_error(&d, BASE_ERR_IO, (base_loc){dir, 0, 0}, "cannot create directory: %s",
@@ -271,10 +275,13 @@ static int cmd_eqs(const args* a) {
   size_t n = strlen(dir) + 32;
   char* p1 = malloc(n);
   char* p2 = malloc(n);
+  char* p3 = malloc(n);
   snprintf(p1, n, "%s/model.c", dir);
   snprintf(p2, n, "%s/equations.txt", dir);
+  snprintf(p3, n, "%s/model.xml", dir);
   int rc = 0;
-  if (same_file(p1, a->model_path) || same_file(p2, a->model_path))
+  if (same_file(p1, a->model_path) || same_file(p2, a->model_path) ||
+      (converted.len && same_file(p3, a->model_path)))
     rc = base_error(&d, BASE_ERR_IO, (base_loc){a->model_path, 0, 0},
                     "the output would overwrite the model; choose another -o") != BASE_OK;
   double t0 = base_now_ms();
@@ -288,8 +295,13 @@ static int cmd_eqs(const args* a) {
                     st.derivatives.adds, st.derivatives.muls, st.derivatives.divs,
                     st.derivatives.funs, st.derivatives.assigns);
     rc = write_atomic(p1, code.data, code.len, &d) || write_atomic(p2, listing.data, listing.len, &d);
-    if (rc) unlink(p1);
+    if (!rc && converted.len) rc = write_atomic(p3, converted.data, converted.len, &d);
+    if (rc) {
+      unlink(p1);
+      unlink(p2);
+    }
   }
+  base_buf_free(&converted);
   base_buf_free(&code);
   base_buf_free(&listing);
   base_arena_free(&arena);
@@ -301,6 +313,7 @@ static int cmd_eqs(const args* a) {
   }
   free(p1);
   free(p2);
+  free(p3);
   return rc;
 }
 
@@ -313,7 +326,7 @@ static int cmd_build(const args* a) {
     return fail(&d);
   }
   mdl_model* m;
-  mb_system* s = formulate(a, &m, &d);
+  mb_system* s = formulate(a, &m, &d, NULL);
   if (!s) return fail_model(&d, m);
   base_arena arena;
   base_arena_init(&arena);

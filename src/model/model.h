@@ -164,6 +164,7 @@ typedef struct {
 
 typedef struct {
   const mdl_urdf_options* urdf; /* NULL: defaults */
+  base_buf* converted;          /* not NULL: receives the model text a URDF file became */
 } mdl_read_options;
 
 /* reads, schema-validates and checks a model file. Returns NULL with errors in diags on any

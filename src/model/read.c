@@ -1340,6 +1340,7 @@ static mdl_model* read_urdf(reader* rd, const char* path, const mdl_read_options
     base_buf_free(&conv);
     return NULL;
   }
+  if (o && o->converted) base_buf_puts(o->converted, conv.data);
   int n0 = d->n;
   mdl_model* m = mdl_read_string(conv.data, path, d);
   base_buf_free(&conv);

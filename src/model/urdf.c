@@ -264,22 +264,44 @@ static const char* fresh(conv* c, const char* prefix, const char* name) {
   return s;
 }
 
-/* a dof name whose q_ and u_ forms are free too */
-static const char* fresh_dof(conv* c, const char* name) {
-  for (int i = 1;; i++) {
-    char base[300];
-    snprintf(base, sizeof base, i == 1 ? "%s" : "%s_%d", name, i);
-    const char* d = fresh(c, "", base);
-    char q[320], u[320];
-    snprintf(q, sizeof q, "q_%s", d);
-    snprintf(u, sizeof u, "u_%s", d);
-    if (!name_used(c, q) && !name_used(c, u)) {
-      use_name(c, base_arena_strdup(&c->a, q));
-      use_name(c, base_arena_strdup(&c->a, u));
-      return d;
-    }
+/* a dof name (an identifier) whose coordinates and speeds q_<name><sub>, u_<name><sub> are free
+ * for every sub-name in subs (NULL: just "") */
+static const char* fresh_dof(conv* c, const char* name, const char* const* subs) {
+  static const char* const one[] = {"", NULL};
+  if (!subs) subs = one;
+  size_t n = strlen(name) + 16;
+  char* s = base_arena_alloc(&c->a, n);
+  size_t k = 0;
+  if (!((*name >= 'a' && *name <= 'z') || (*name >= 'A' && *name <= 'Z') || *name == '_'))
+    s[k++] = 'l', s[k++] = '_';
+  for (const char* p = name; *p; p++) {
+    char ch = *p;
+    int ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9');
+    s[k++] = ok ? ch : '_';
   }
+  s[k] = 0;
+  for (int i = 2;; i++) {
+    int free_all = 1;
+    for (int j = 0; subs[j] && free_all; j++) {
+      char q[400], u[400];
+      snprintf(q, sizeof q, "q_%s%s", s, subs[j]);
+      snprintf(u, sizeof u, "u_%s%s", s, subs[j]);
+      free_all = !name_used(c, q) && !name_used(c, u);
+    }
+    if (free_all) break;
+    snprintf(s + k, 16, "_%d", i);
+  }
+  for (int j = 0; subs[j]; j++) {
+    char q[400];
+    snprintf(q, sizeof q, "q_%s%s", s, subs[j]);
+    use_name(c, base_arena_strdup(&c->a, q));
+    q[0] = 'u';
+    use_name(c, base_arena_strdup(&c->a, q));
+  }
+  return s;
 }
+
+static const char* const float_subs[] = {"_x", "_y", "_z", "_rx", "_ry", "_rz", NULL};
 
 static int find_link(const conv* c, const char* name) {
   for (int i = 0; i < c->nlinks; i++)
@@ -649,10 +671,10 @@ static void write_drive(conv* c, base_buf* o, const ubody* b) {
     base_buf_printf(o, "  <moment name=\"%s\" body=\"%s\" vector=\"%s%s.%c\" reaction=\"%s\"/>\n",
                     name, b->id, buf.data, b->id, ax[b->axis], P);
   } else {
-    base_buf_printf(o, "  <force name=\"%s\" body=\"%s\" point=\"%s.origin\" vector=\"%s", name,
+    base_buf_printf(o, "  <force name=\"%s\" body=\"%s\" point=\"%s.origin\" vector=\"%s(", name,
                     b->id, b->id, buf.data);
     put_vec(o, b->dir, P);
-    base_buf_printf(o, "\" reaction=\"%s\"/>\n", P);
+    base_buf_printf(o, ")\" reaction=\"%s\"/>\n", P);
   }
   base_buf_free(&buf);
 }
@@ -847,7 +869,9 @@ int mdl_urdf_convert(base_buf* out, void* root_node, const mdl_text* text,
     /* ids: bodies after links that start one, dofs after joints */
     for (int i = 0; i < nl; i++) c.links[i].id = fresh(&c, "", c.links[i].name);
     for (int i = 0; i < nj; i++)
-      if (c.joints[i].type != J_FIXED) c.joints[i].id = fresh_dof(&c, c.joints[i].name);
+      if (c.joints[i].type != J_FIXED)
+        c.joints[i].id = fresh_dof(&c, c.joints[i].name,
+                                   c.joints[i].type == J_FLOATING ? float_subs : NULL);
     ulink* R = &c.links[root_link];
     R->body = -1;
     if (o && o->floating_base) {
@@ -859,7 +883,7 @@ int mdl_urdf_convert(base_buf* out, void* root_node, const mdl_text* text,
       fj->type = J_FLOATING;
       fj->parent = -1;
       fj->child = root_link;
-      fj->id = fresh_dof(&c, "base");
+      fj->id = fresh_dof(&c, "base", float_subs);
       memcpy(fj->R, ident, sizeof ident);
       ubody* b = &c.bodies[c.nbodies];
       memset(b, 0, sizeof *b);
