@@ -1,0 +1,10 @@
+<?xml version="1.0"?>
+<robot name="r">
+  <link name="base"></link>
+  <link name="l1"></link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/>
+    <child link="l1"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+</robot>

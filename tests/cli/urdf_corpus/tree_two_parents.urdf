@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<robot name="r">
+  <link name="base"></link>
+  <link name="l1"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute">
+    <parent link="base"/>
+    <child link="l1"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+  <joint name="j2" type="revolute">
+    <parent link="l1"/>
+    <child link="l2"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+  <joint name="j3" type="revolute"><parent link="base"/><child link="l2"/></joint>
+</robot>
