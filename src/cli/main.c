@@ -118,9 +118,19 @@ static int cmd_stats(const args* a) {
   printf("{\"model\": \"%s\", \"bodies\": %d, \"dof\": %d, \"adds\": %ld, \"multiplies\": %ld, "
          "\"divides\": %ld, \"functions\": %ld, \"assignments\": %ld, "
          "\"muls_divs_funs\": %ld, \"mass_matrix_zeros\": %d, \"fill\": %d, "
-         "\"generation_ms\": %.3f}\n",
+         "\"formulation\": \"%s\", ",
          m->name, m->nbodies, s->n, c.adds, c.muls, c.divs, c.funs, c.assigns,
-         c.muls + c.divs + c.funs, s->nzeros, s->fill, ms);
+         c.muls + c.divs + c.funs, s->nzeros, s->fill, mb_formulation_names[s->formulation]);
+  /* the counts of both formulations (null: not formed), whichever was chosen */
+  for (int f = 0; f < 2; f++) {
+    const sym_opcount* o = &s->ops[f];
+    if (s->formed[f])
+      printf("\"%s\": {\"adds\": %ld, \"muls_divs_funs\": %ld}, ", mb_formulation_names[f],
+             o->adds, o->muls + o->divs + o->funs);
+    else
+      printf("\"%s\": null, ", mb_formulation_names[f]);
+  }
+  printf("\"generation_ms\": %.3f}\n", ms);
   mb_free(s);
   print_warnings(&d);
   mdl_free(m);

@@ -176,6 +176,7 @@ static void composite(mb_work* w, int b) {
     parallel_axis(w, I, pm[p], d);
   }
   for (int k = 0; k < 9; k++) I[k] = sym_const(CTX, I[k]);
+  memcpy(wb->Icomp, I, sizeof I);
   free(pm);
   free(px);
 
@@ -641,6 +642,56 @@ static void solve(mb_work* w) {
   free(y);
 }
 
+/* ---- the formulation: both formed, the leaner (or the one asked for) chosen ---- */
+const char* const mb_formulation_names[2] = {"kane", "recursive"};
+
+static long total_ops(sym_opcount c) { return c.adds + c.muls + c.divs + c.funs; }
+
+static void choose(mb_work* w) {
+  mb_system* sys = w->sys;
+  int n = sys->n;
+  const char* want = getenv("KANEFMU_FORMULATION");
+  int forced = -1;
+  if (want && *want && strcmp(want, "auto") != 0) {
+    for (int f = 0; f < 2; f++)
+      if (!strcmp(want, mb_formulation_names[f])) forced = f;
+    if (forced < 0) {
+      base_error(w->diags, BASE_ERR_INPUT, (base_loc){w->m->file, 0, 0},
+                 "KANEFMU_FORMULATION is '%s': expected kane, recursive or auto", want);
+      return;
+    }
+  }
+  size_t nn = (size_t)(n ? n : 1);
+  sym_expr** d = malloc(2 * nn * sizeof *d);
+  for (int i = 0; i < n; i++) d[i] = sys->qdot[i];
+  for (int f = 0; f < 2; f++) {
+    /* Kane's mass matrix and its factorisation cost O(n^3) to form and grow as n^2.4 in
+     * operations: past MB_KANE_MAX_DOF speeds (where it is already many times the recursive
+     * count) it is only formed when asked for */
+    if (f == MB_FORM_KANE && n > MB_KANE_MAX_DOF && forced != MB_FORM_KANE) continue;
+    if (f == MB_FORM_RECURSIVE && forced == MB_FORM_KANE && n > MB_KANE_MAX_DOF) continue;
+    sys->udot_of[f] = base_arena_alloc(&sys->arena, nn * sizeof *sys->udot_of[f]);
+    if (f == MB_FORM_KANE) {
+      dynamics(w);
+      solve(w);
+      memcpy(sys->udot_of[f], sys->udot, (size_t)n * sizeof *sys->udot);
+    } else {
+      mb_recursive(w, sys->udot_of[f]);
+    }
+    sys->formed[f] = 1;
+    memcpy(d + n, sys->udot_of[f], (size_t)n * sizeof *d);
+    sys->ops[f] = sym_count(CTX, 2 * n, d);
+  }
+  free(d);
+  int best = !sys->formed[MB_FORM_KANE] ||
+                     (sys->formed[MB_FORM_RECURSIVE] &&
+                      total_ops(sys->ops[MB_FORM_RECURSIVE]) < total_ops(sys->ops[MB_FORM_KANE]))
+                 ? MB_FORM_RECURSIVE
+                 : MB_FORM_KANE;
+  sys->formulation = forced >= 0 ? (mb_formulation)forced : (mb_formulation)best;
+  memcpy(sys->udot, sys->udot_of[sys->formulation], (size_t)n * sizeof *sys->udot);
+}
+
 /* bodies whose unit vectors an expression uses */
 static void frames_used(const mdl_ast* a, int* out, int* n, int cap) {
   if (!a) return;
@@ -741,8 +792,7 @@ mb_system* mb_formulate(const mdl_model* m, base_diags* diags) {
     kinematics(w, b);
   }
   loads(w);
-  dynamics(w);
-  solve(w);
+  choose(w);
   for (int k = 0; k < m->noutputs; k++) sys->outputs[k] = mb_eval_scalar(w, m->outputs[k].expr, NULL);
   free(w->wb);
   const char* err = sym_error(ctx);

@@ -53,6 +53,29 @@ void mb_listing(base_buf* b, const mb_system* s) {
     snprintf(lhs, sizeof lhs, "%s'", s->q[i]->name);
     line(b, lhs, s->qdot[i]);
   }
+  base_buf_puts(b, "\ndynamical equations (Step 3)\n");
+  for (int f = 0; f < 2; f++) {
+    if (!s->formed[f]) {
+      base_buf_printf(b, "  %s: not formed (more than %d speeds)\n", mb_formulation_names[f],
+                      MB_KANE_MAX_DOF);
+      continue;
+    }
+    const sym_opcount* c = &s->ops[f];
+    base_buf_printf(b, "  %s: %ld adds, %ld multiplies + divides + functions (q' and u')%s\n",
+                    mb_formulation_names[f], c->adds, c->muls + c->divs + c->funs,
+                    s->formulation == (mb_formulation)f ? ", chosen" : "");
+  }
+  base_buf_puts(b, s->formulation == MB_FORM_RECURSIVE
+                       ? "  u' by the articulated-body algorithm (recursive.c)\n"
+                       : "  u' from Kane's mass matrix and force array by LDL^T\n");
+  for (int i = 0; i < s->n; i++) {
+    snprintf(lhs, sizeof lhs, "%s'", s->u[i]->name);
+    line(b, lhs, s->udot[i]);
+  }
+  if (!s->formed[MB_FORM_KANE]) {
+    if (m->noutputs) base_buf_puts(b, "\noutputs\n");
+    for (int k = 0; k < m->noutputs; k++) line(b, m->outputs[k].name, s->outputs[k]);
+  } else {
   base_buf_puts(b, "\nmass matrix M (Eqs. 43, 44), nonzero entries of the upper triangle\n");
   for (int i = 0; i < s->n; i++)
     for (int j = i; j < s->n; j++) {
@@ -70,14 +93,18 @@ void mb_listing(base_buf* b, const mb_system* s) {
   }
   if (m->noutputs) base_buf_puts(b, "\noutputs\n");
   for (int k = 0; k < m->noutputs; k++) line(b, m->outputs[k].name, s->outputs[k]);
+  }
   /* the intermediate variables and constants the above refer to, defined before use */
   uint32_t cap = sym_node_count(s->ctx);
   char* seen = calloc(cap + 1, 1);
   sym_expr** syms = malloc((cap + 1) * sizeof *syms);
   int ns = 0;
   for (int i = 0; i < s->n; i++) collect(s->qdot[i], seen, syms, &ns);
-  for (int i = 0; i < s->n * s->n; i++) collect(s->M[i], seen, syms, &ns);
-  for (int i = 0; i < s->n; i++) collect(s->f[i], seen, syms, &ns);
+  for (int i = 0; i < s->n; i++) collect(s->udot[i], seen, syms, &ns);
+  if (s->formed[MB_FORM_KANE]) {
+    for (int i = 0; i < s->n * s->n; i++) collect(s->M[i], seen, syms, &ns);
+    for (int i = 0; i < s->n; i++) collect(s->f[i], seen, syms, &ns);
+  }
   for (int k = 0; k < m->noutputs; k++) collect(s->outputs[k], seen, syms, &ns);
   base_buf_puts(b, "\nintermediate variables (Z) and parameter constants (P), in order of use\n");
   for (int k = 0; k < ns; k++) line(b, syms[k]->name, syms[k]->def);

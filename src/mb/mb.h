@@ -14,10 +14,18 @@
 #define KF_MB_MB_H
 
 #include "model/model.h"
+#include "sym/tape.h"
 #include "sym/vec.h"
 
 typedef enum { MB_TR_NONRECURSIVE, MB_TR_FIXED, MB_TR_RECURSIVE } mb_trans_cat;
 typedef enum { MB_ROT_NONRECURSIVE, MB_ROT_ROTOR, MB_ROT_RECURSIVE, MB_ROT_NONE } mb_rot_cat;
+
+/* how u' is obtained: Kane's mass matrix and a symbolic LDL^T solve, or the articulated-body
+ * algorithm (recursive.c), Order(n). Both start from the same speeds, kinematics and loads. */
+typedef enum { MB_FORM_KANE, MB_FORM_RECURSIVE } mb_formulation;
+extern const char* const mb_formulation_names[2]; /* "kane", "recursive" */
+/* above this many speeds the Kane formulation is formed only when forced */
+#define MB_KANE_MAX_DOF 40
 
 typedef struct {
   const char* name;
@@ -39,7 +47,11 @@ typedef struct {
   sym_expr** qdot;       /* n: kinematical equations solved for q' */
   sym_expr** M;          /* n*n, row-major, symmetric */
   sym_expr** f;          /* n: force array */
-  sym_expr** udot;       /* n: M^-1 f, from the symbolic factorisation */
+  sym_expr** udot;       /* n: u' of the chosen formulation */
+  mb_formulation formulation; /* the chosen one */
+  int formed[2];         /* which formulations were formed (indexed by mb_formulation) */
+  sym_expr** udot_of[2]; /* u' of each formulation formed */
+  sym_opcount ops[2];    /* operations of (q', u') of each formulation formed, as the tape counts */
   int* order;            /* elimination order used for the factorisation */
   sym_expr** L;          /* n*n unit lower factor in the permuted order, L[i*n + k] for k < i */
   sym_expr** invD;       /* n reciprocals of the pivots */
@@ -52,7 +64,11 @@ typedef struct {
   base_arena arena;
 } mb_system;
 
-/* runs Steps 1-3; NULL with errors in diags when the model cannot be formulated */
+/* runs Steps 1-3; NULL with errors in diags when the model cannot be formulated. Both
+ * formulations are formed and the one with fewer operations (adds + multiplies + divides +
+ * functions) is chosen, unless the environment variable KANEFMU_FORMULATION is `kane` or
+ * `recursive` (forces that one; `auto` or unset: the leaner). Past MB_KANE_MAX_DOF speeds only
+ * the recursive one is formed unless Kane's is forced. */
 mb_system* mb_formulate(const mdl_model* m, base_diags* diags);
 void mb_free(mb_system* s);
 

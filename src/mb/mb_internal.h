@@ -19,6 +19,7 @@ typedef struct {
   sym_vec r_ref;          /* r^{B0 ref}: to the composite mass center, or 0 when fixed */
   sym_expr* mprime;       /* m^{B'} of Eq. 41 */
   sym_dyad I;             /* inertia dyadic used in the rotational terms */
+  sym_expr* Icomp[9];     /* composite inertia about the composite mass center, body axes */
   /* Table 7 */
   sym_vec w;              /* omega^B */
   sym_vec* wi;            /* omega_i^B, n of them */
@@ -68,5 +69,8 @@ sym_vec mb_pos_point(mb_work* w, int point);         /* r^{N0 P} */
 sym_vec mb_vel_point(mb_work* w, int point);         /* v^P in N */
 sym_vec mb_partial_point(mb_work* w, int body, sym_vec r_b0p, int i); /* v_i of a point of B */
 sym_vec mb_angvel(mb_work* w, int body);
+
+/* u' by the articulated-body algorithm (recursive.c), from the state of Steps 1-2 and the loads */
+void mb_recursive(mb_work* w, sym_expr** udot);
 
 #endif
