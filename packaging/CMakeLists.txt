@@ -1,9 +1,11 @@
 # install rules and a .deb (cpack -G DEB): the command, the runtime it compiles into every FMU,
-# and the FMI headers; an installed kanefmu finds them at <prefix>/share/kanefmu
+# the FMI headers and the chart/simplify drivers (tools/); an installed kanefmu finds them at <prefix>/share/kanefmu
 include(GNUInstallDirs)
 install(TARGETS kanefmu RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${KANEFMU_SOURCE_DIR}/templates/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kanefmu/templates
         FILES_MATCHING PATTERN "*.c" PATTERN "*.h" PATTERN "*.txt" PATTERN "*.map" PATTERN "*.md")
+install(DIRECTORY ${KANEFMU_SOURCE_DIR}/src/cli/tools/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kanefmu/tools
+        FILES_MATCHING PATTERN "*.py" PATTERN "*.c")
 install(DIRECTORY ${KANEFMU_SOURCE_DIR}/fmi_headers/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kanefmu/fmi_headers
         FILES_MATCHING PATTERN "*.h")
 install(FILES ${KANEFMU_SOURCE_DIR}/docs/model-format.md ${KANEFMU_SOURCE_DIR}/README.md

@@ -35,3 +35,14 @@ file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.c)
 add_executable(kanefmu ${cli_srcs})
 target_link_libraries(kanefmu PRIVATE kf_fmu)
 target_compile_definitions(kanefmu PRIVATE KANEFMU_VERSION="${PROJECT_VERSION}")
+
+# the Python drivers of `kanefmu chart` and `kanefmu simplify` and their C master, copied to where
+# the command looks for them (<exe>/../share/kanefmu/tools): the same place in the build tree as
+# in an installed prefix, so neither reads the source tree at run time
+file(GLOB kf_tool_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/tools/*.py
+     ${CMAKE_CURRENT_SOURCE_DIR}/cli/tools/*.c)
+set(kf_tools_dir ${CMAKE_CURRENT_BINARY_DIR}/../share/kanefmu/tools)
+add_custom_target(kanefmu_tools ALL
+                  COMMAND ${CMAKE_COMMAND} -E make_directory ${kf_tools_dir}
+                  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${kf_tool_files} ${kf_tools_dir}
+                  DEPENDS ${kf_tool_files} VERBATIM)

@@ -23,6 +23,8 @@ static void usage(FILE* f) {
           "  eqs MODEL [-o DIR]        the generated C (DIR/model.c) and a listing of the\n"
           "                            equations (DIR/equations.txt); DIR defaults to .\n"
           "  stats MODEL               one line of JSON: sizes, operation counts, timing\n"
+          "  chart MODEL [options]     error against CPU time of CS runs (kanefmu chart -h)\n"
+          "  simplify MODEL [options]  propose <small> variables for a scene\n"
           "  --version                 the version\n");
 }
 
@@ -215,6 +217,42 @@ static int cmd_build(const args* a) {
   return 0;
 }
 
+/* `kanefmu chart` and `kanefmu simplify` are Python drivers (tools/kftool.py), found beside the
+ * command like its templates: $KANEFMU_TOOLS, else <exe>/../share/kanefmu/tools (installed, and
+ * the same layout in the build tree). Run with $KANEFMU_PYTHON (default python3); KANEFMU_EXE
+ * tells them which kanefmu to call back. Returns only on failure. */
+static int run_python_tool(int argc, char** argv) {
+  static char exe[2048], dir[4096], script[4200];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  exe[n > 0 ? n : 0] = 0;
+  const char* env = getenv("KANEFMU_TOOLS");
+  if (env && *env) {
+    snprintf(dir, sizeof dir, "%s", env);
+  } else {
+    char* slash = strrchr(exe, '/');
+    snprintf(dir, sizeof dir, "%.*s/../share/kanefmu/tools", slash ? (int)(slash - exe) : 1,
+             slash ? exe : ".");
+  }
+  snprintf(script, sizeof script, "%s/kftool.py", dir);
+  if (access(script, R_OK) != 0) {
+    fprintf(stderr, "kanefmu: error: %s: %s (set KANEFMU_TOOLS to the directory of kftool.py)\n",
+            script, strerror(errno));
+    return 1;
+  }
+  const char* py = getenv("KANEFMU_PYTHON");
+  if (!py || !*py) py = "python3";
+  if (exe[0]) setenv("KANEFMU_EXE", exe, 1);
+  char** av = calloc((size_t)argc + 3, sizeof *av);
+  av[0] = (char*)py;
+  av[1] = script;
+  for (int i = 1; i < argc; i++) av[i + 1] = argv[i];
+  fflush(NULL);
+  execvp(py, av);
+  fprintf(stderr, "kanefmu: error: cannot run %s: %s (set KANEFMU_PYTHON)\n", py, strerror(errno));
+  free(av);
+  return 1;
+}
+
 int main(int argc, char** argv) {
   if (argc < 2) {
     usage(stderr);
@@ -229,6 +267,7 @@ int main(int argc, char** argv) {
     usage(stdout);
     return 0;
   }
+  if (!strcmp(cmd, "chart") || !strcmp(cmd, "simplify")) return run_python_tool(argc, argv);
   args a;
   if (!strcmp(cmd, "stats") || !strcmp(cmd, "eqs") || !strcmp(cmd, "build")) {
     if (parse_args(argc, argv, &a)) return 2;

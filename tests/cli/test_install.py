@@ -1,6 +1,8 @@
 """packaging/CMakeLists.txt: an installed kanefmu works from its prefix, away from the tree."""
 
+import os
 import subprocess
+import sys
 
 from fmpy.validation import validate_fmu
 
@@ -22,3 +24,14 @@ def test_installed_kanefmu_uses_its_own_templates(build_dir, repo_root, tmp_path
                         "-o", str(fmu)], capture_output=True, text=True, cwd=work)
     assert b.returncode == 0, b.stderr
     assert validate_fmu(str(fmu)) == []
+    # `kanefmu chart` runs the driver installed beside the command (<prefix>/share/kanefmu/tools)
+    tools = prefix / "share" / "kanefmu" / "tools"
+    assert (tools / "kftool.py").is_file() and (tools / "chart_master.c").is_file()
+    env = dict(os.environ, KANEFMU_PYTHON=sys.executable)
+    env.pop("KANEFMU_TOOLS", None)
+    c = subprocess.run([str(exe), "chart", str(repo_root / "models/pendulum/pendulum.xml"),
+                        "--stop", "0.2", "--step", "0.01", "--rtols", "1e-6", "--methods", "bdf",
+                        "--png", "p.png"], capture_output=True, text=True, cwd=work, env=env,
+                       timeout=120)
+    assert c.returncode == 0, c.stderr
+    assert (work / "p.png").is_file() and (work / "p.csv").is_file()
