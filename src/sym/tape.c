@@ -38,12 +38,6 @@ enum {
   PAIR_MAX_ITEMS = 64
 };
 
-static int g_pair_cse = 1;
-
-/* not declared in tape.h (yet): pairwise CSE on (default) or off, for measurements */
-void sym_tape_set_pair_cse(int on);
-void sym_tape_set_pair_cse(int on) { g_pair_cse = on != 0; }
-
 /* grows arr (of cap elements) to hold need elements; clears ok on failure */
 #define VGROW(ok, arr, cap, need)                              \
   do {                                                         \
@@ -1632,6 +1626,12 @@ static int schedule(ir* g, sym_tape* t, int nout, const int32_t* out_ir) {
 }
 
 sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
+  return sym_tape_build_opts(ctx, nout, outs, NULL);
+}
+
+sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
+                              const sym_tape_opts* opts) {
+  int pairs = !(opts && opts->no_pair_cse);
   sym_tape* t = calloc(1, sizeof *t);
   if (!t) return NULL;
   t->ctx = ctx;
@@ -1646,8 +1646,8 @@ sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
   for (uint32_t i = 0; g.ok && i < g.nid; i++) g.of_id[i] = -1;
   if (g.ok) lower_all(&g, nout, outs, out_ir);
   if (g.ok) alias_bypass(&g, nout, out_ir);
-  if (g.ok && g_pair_cse) pair_cse(&g, nout, out_ir);
-  if (g.ok && g_pair_cse) alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
+  if (g.ok && pairs) pair_cse(&g, nout, out_ir);
+  if (g.ok && pairs) alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
   int ok = g.ok && schedule(&g, t, nout, out_ir);
   free(g.nd);
   free(g.arg);

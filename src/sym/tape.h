@@ -32,6 +32,12 @@ typedef void (*sym_name_fn)(void* ud, base_buf* b, const sym_expr* symbol);
 
 /* builds the tape for outs[0..nout-1]; NULL on out-of-memory */
 sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs);
+/* the same with options (NULL: the defaults of sym_tape_build) */
+typedef struct {
+  int no_pair_cse; /* 1: no pairwise CSE (to measure what it gains) */
+} sym_tape_opts;
+sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
+                              const sym_tape_opts* opts);
 void sym_tape_free(sym_tape* t);
 
 /* operation counts of the whole tape */

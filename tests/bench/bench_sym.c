@@ -31,8 +31,6 @@
 #include "sym/expr.h"
 #include "sym/tape.h"
 
-void sym_tape_set_pair_cse(int on); /* in tape.c, not (yet) in tape.h */
-
 enum {
   NQ = 12,
   NP = 8,
@@ -242,12 +240,12 @@ static tape_run run_tape(sym_ctx* c, int n, sym_expr* const* es, int pair) {
   tape_run r;
   memset(&r, 0, sizeof r);
   r.build_ms = r.count_ms = r.print_ms = 1e300;
-  sym_tape_set_pair_cse(pair);
+  sym_tape_opts opts = {!pair};
   sym_tape* t = NULL;
   for (int rep = 0; rep < 3; rep++) {
     sym_tape_free(t);
     double t0 = cpu_ms();
-    t = sym_tape_build(c, n, es);
+    t = sym_tape_build_opts(c, n, es, &opts);
     r.build_ms = minf(r.build_ms, cpu_ms() - t0);
     if (!t) {
       fprintf(stderr, "tape build failed\n");
@@ -278,7 +276,6 @@ static tape_run run_tape(sym_ctx* c, int n, sym_expr* const* es, int pair) {
   free(tg);
   free(names);
   sym_tape_free(t);
-  sym_tape_set_pair_cse(1);
   return r;
 }
 

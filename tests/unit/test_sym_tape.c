@@ -1,6 +1,7 @@
 /* sym/tape: op counts on hand-checked shapes, tape vs sym_eval on random expression sets, the
  * printed C compiled and run, byte-identical output */
 #define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,7 +11,7 @@
 #include "sym/expr.h"
 #include "sym/tape.h"
 
-void sym_tape_set_pair_cse(int on); /* in tape.c, not (yet) in tape.h */
+static const sym_tape_opts no_pairs = {1};
 
 /* ---- names: q[i], u[i], p[i], c[i], t; short names for the hand-checked examples ---- */
 static void c_name(void* ud, base_buf* b, const sym_expr* s) {
@@ -36,13 +37,74 @@ static int same(sym_opcount a, long adds, long muls, long divs, long funs, long 
   return ok;
 }
 
+/* The operators of printed C counted from the text alone, by rules of C's syntax and none of the
+ * tape's: binary + and -, a unary - on anything but a literal, and the comparison of a ?: are
+ * adds; * muls; / divs; a name followed by ( a call; one assignment per ';'. A character the
+ * rules do not know makes every count -1. */
+static sym_opcount count_printed(const char* s) {
+  sym_opcount k = {0, 0, 0, 0, 0};
+  int after_operand = 0; /* the last token ended an operand (so a - is binary) */
+  const char* p = s;
+  while (*p) {
+    unsigned char ch = (unsigned char)*p;
+    if (ch == ' ' || ch == '\n') {
+      p++;
+    } else if (isalpha(ch) || ch == '_') {
+      const char* q = p;
+      while (isalnum((unsigned char)*q) || *q == '_') q++;
+      int keyword = (q - p == 5 && !strncmp(p, "const", 5)) || (q - p == 6 && !strncmp(p, "double", 6));
+      if (!keyword) {
+        if (*q == '(') k.funs++;
+        after_operand = *q != '(';
+      }
+      p = q;
+    } else if (isdigit(ch) || ((ch == '-' || ch == '.') && !after_operand &&
+                               (isdigit((unsigned char)p[1]) || p[1] == '.' ||
+                                !strncmp(p + 1, "INFINITY", 8)))) {
+      char* end = NULL;
+      strtod(p, &end);
+      if (end == p) break;
+      p = end;
+      after_operand = 1;
+    } else if (ch == '[') {
+      while (*p && *p != ']') p++;
+      if (*p) p++;
+      after_operand = 1;
+    } else if (ch == ')') {
+      p++;
+      after_operand = 1;
+    } else if (ch == '+' || ch == '-' || ch == '*' || ch == '/' || ch == '?') {
+      if (ch == '*')
+        k.muls++;
+      else if (ch == '/')
+        k.divs++;
+      else
+        k.adds++;
+      p++;
+      after_operand = 0;
+    } else if (ch == ';') {
+      k.assigns++;
+      p++;
+      after_operand = 0;
+    } else if (ch == '(' || ch == '=' || ch == '<' || ch == '>' || ch == ':' || ch == ',') {
+      p++;
+      after_operand = 0;
+    } else {
+      break;
+    }
+  }
+  if (*p) k.adds = k.muls = k.divs = k.funs = k.assigns = -1;
+  return k;
+}
+
 /* prints outputs y[0..n-1] with the short names */
-static const char* text(sym_ctx* c, int n, sym_expr* const* es, sym_opcount* cnt, int* ntemps) {
+static const char* text_opts(sym_ctx* c, int n, sym_expr* const* es, sym_opcount* cnt,
+                             int* ntemps, const sym_tape_opts* opts) {
   static base_buf b;
   static const char* tg[] = {"y[0]", "y[1]", "y[2]", "y[3]"};
   b.len = 0;
   if (b.data) b.data[0] = 0;
-  sym_tape* t = sym_tape_build(c, n, es);
+  sym_tape* t = sym_tape_build_opts(c, n, es, opts);
   if (!t) return "";
   sym_tape_print_c(&b, t, tg, short_name, NULL, 0);
   if (cnt) *cnt = sym_tape_count(t);
@@ -51,17 +113,25 @@ static const char* text(sym_ctx* c, int n, sym_expr* const* es, sym_opcount* cnt
   return b.data ? b.data : "";
 }
 
-#define CHECK_TEXT(c, n, es, want, ...)                                                    \
+static const char* text(sym_ctx* c, int n, sym_expr* const* es, sym_opcount* cnt, int* ntemps) {
+  return text_opts(c, n, es, cnt, ntemps, NULL);
+}
+
+/* the printed text, the tape's counts and the counts read off the text, against the expected */
+#define CHECK_TEXT_OPTS(opts, c, n, es, want, ...)                                         \
   do {                                                                                     \
     sym_opcount cnt_;                                                                      \
-    const char* got_ = text(c, n, es, &cnt_, NULL);                                        \
+    const char* got_ = text_opts(c, n, es, &cnt_, NULL, opts);                             \
     if (strcmp(got_, want) != 0) {                                                         \
       fprintf(stderr, "%s:%d: printed\n%s  expected\n%s", __FILE__, __LINE__, got_, want); \
       check_failures++;                                                                    \
     }                                                                                      \
     CHECK(same(cnt_, __VA_ARGS__));                                                        \
-    CHECK(same(sym_count(c, n, es), __VA_ARGS__));                                         \
+    CHECK(same(count_printed(got_), __VA_ARGS__));                                         \
+    const sym_tape_opts* o_ = (opts);                                                      \
+    if (!o_) CHECK(same(sym_count(c, n, es), __VA_ARGS__));                                \
   } while (0)
+#define CHECK_TEXT(c, n, es, want, ...) CHECK_TEXT_OPTS(NULL, c, n, es, want, __VA_ARGS__)
 
 static void hand_checked(void) {
   sym_ctx* c = sym_ctx_new();
@@ -196,11 +266,9 @@ static void hand_checked(void) {
   CHECK_TEXT(c, 3, o, "const double z0 = a*b;\ny[0] = c/z0;\ny[1] = z0*d*e;\ny[2] = z0;\n", 0, 3, 1,
              0, 4);
   /* ... and the same without it */
-  sym_tape_set_pair_cse(0);
   o[0] = abc;
   o[1] = abd;
-  CHECK_TEXT(c, 2, o, "y[0] = a*b*c;\ny[1] = a*b*d;\n", 0, 4, 0, 0, 2);
-  sym_tape_set_pair_cse(1);
+  CHECK_TEXT_OPTS(&no_pairs, c, 2, o, "y[0] = a*b*c;\ny[1] = a*b*d;\n", 0, 4, 0, 0, 2);
   /* a pair's coefficients must match up to a common sign: 2a + b and -2a - b + c share */
   o[0] = sym_add(c, sym_mul(c, two, a), b);
   o[1] = sym_sub(c, cc, o[0]);
@@ -455,13 +523,23 @@ static void random_sets(void) {
     int n = gen_set(&g, out, NOUT);
     CHECK(sym_error(c) == NULL);
     for (int cse = 0; cse < 2; cse++) {
-      sym_tape_set_pair_cse(cse);
-      sym_tape* t = sym_tape_build(c, n, out);
+      sym_tape* t = sym_tape_build_opts(c, n, out, cse ? NULL : &no_pairs);
       CHECK(t != NULL);
       if (!t) continue;
-      sym_opcount k = sym_tape_count(t), k2 = sym_count(c, n, out);
+      /* the counts are the operators of the printed C, read off the text */
+      sym_opcount k = sym_tape_count(t);
+      base_buf pr = {0};
+      char tgn[NOUT][16];
+      const char* tgs[NOUT];
+      for (int i = 0; i < n; i++) {
+        snprintf(tgn[i], sizeof tgn[i], "y[%d]", i);
+        tgs[i] = tgn[i];
+      }
+      sym_tape_print_c(&pr, t, tgs, c_name, NULL, 2);
+      sym_opcount k2 = count_printed(pr.data ? pr.data : "");
       CHECK(k.adds == k2.adds && k.muls == k2.muls && k.divs == k2.divs && k.funs == k2.funs &&
             k.assigns == k2.assigns);
+      base_buf_free(&pr);
       CHECK(k.assigns == sym_tape_ntemps(t) + n);
       for (int pt_i = 0; pt_i < 5; pt_i++) {
         point pt;
@@ -477,7 +555,6 @@ static void random_sets(void) {
       }
       sym_tape_free(t);
     }
-    sym_tape_set_pair_cse(1);
     sym_ctx_free(c);
   }
   CHECK(compared == 30 * 2 * 5 * NOUT);
