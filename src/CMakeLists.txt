@@ -26,7 +26,11 @@ kf_layer(base m)
 kf_layer(sym kf_base)
 kf_layer(model kf_sym LibXml2::LibXml2)
 kf_layer(mb kf_model)
-kf_layer(emit kf_mb LibXml2::LibXml2)
+# the runtime's interface headers (templates/kf_model.h, kf_runtime_info.h), which the
+# emitters write to, as a target rather than a relative path into templates/
+add_library(kf_runtime_headers INTERFACE)
+target_include_directories(kf_runtime_headers INTERFACE ${KANEFMU_SOURCE_DIR}/templates)
+kf_layer(emit kf_mb LibXml2::LibXml2 kf_runtime_headers)
 kf_layer(fmu kf_emit PkgConfig::MINIZIP ZLIB::ZLIB)
 # the build tree mirrors the installed layout (<exe>/../share/kanefmu), so the tool finds the
 # runtime by one rule and carries no path of the sources

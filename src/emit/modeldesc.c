@@ -9,7 +9,7 @@
 
 #include <libxml/xmlwriter.h>
 
-#include "../../templates/kf_runtime_info.h"
+#include "kf_runtime_info.h"
 
 void emit_guid(char out[39], const void* data, size_t n) {
   /* two independent 64-bit hashes make the 128 bits */

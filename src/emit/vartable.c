@@ -6,8 +6,8 @@
 #include <string.h>
 
 /* how the runtime treats each block, and its own settings, come from the runtime */
-#include "../../templates/kf_model.h"
-#include "../../templates/kf_runtime_info.h"
+#include "kf_model.h"
+#include "kf_runtime_info.h"
 
 /* ---- table ---- */
 void emit_vartable_init(emit_vartable* t, base_arena* arena, const char* model_name,

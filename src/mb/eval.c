@@ -1,7 +1,7 @@
 /* mb/eval: model expressions (already name- and type-checked by src/model) to symbolic values */
 #include <string.h>
 
-#include "mb/mb_internal.h"
+#include "mb/internal.h"
 
 const vec_frame* mb_frame_of(mb_work* w, int body) { return body < 0 ? w->N : w->wb[body].frame; }
 

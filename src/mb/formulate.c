@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "mb/mb_internal.h"
+#include "mb/internal.h"
 
 #define CTX (w->ctx)
 #define VS (w->vs)

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sym/expr_internal.h"
+#include "sym/internal.h"
 
 const sym_fn_info sym_fn_table[SYM_NFNS] = {
     [SYM_SIN] = {"sin", "sin", 1},     [SYM_COS] = {"cos", "cos", 1},
@@ -86,7 +86,6 @@ sym_ctx* sym_ctx_new(void) {
   sym_ctx* ctx = calloc(1, sizeof *ctx);
   if (!ctx) return NULL;
   base_arena_init(&ctx->arena);
-  ctx->small_rules = 1;
   idmap_init(&ctx->interm_of);
   idmap_init(&ctx->const_of);
   ctx->zero = sym_num(ctx, 0.0);
@@ -113,7 +112,6 @@ uint32_t sym_node_count(const sym_ctx* ctx) { return ctx->next_id; }
 size_t sym_bytes(const sym_ctx* ctx) {
   return ctx->arena.reserved_bytes + (size_t)ctx->table_cap * sizeof(sym_expr*);
 }
-void sym_set_small_rules(sym_ctx* ctx, int on) { ctx->small_rules = on; }
 
 sym_expr* sym_fail(sym_ctx* ctx, const char* msg) {
   if (!ctx->err[0]) snprintf(ctx->err, sizeof ctx->err, "%s", msg);
@@ -227,9 +225,8 @@ static int order_of(const sym_expr* e) {
   }
 }
 
-int sym_small_order(const sym_expr* e) { return e->small; }
 
-static int small_active(const sym_ctx* ctx) { return ctx->small_rules && ctx->nsmall > 0; }
+static int small_active(const sym_ctx* ctx) { return ctx->nsmall > 0; }
 
 /* ---- leaves ---- */
 sym_expr* sym_num(sym_ctx* ctx, double v) {

@@ -65,7 +65,7 @@ struct sym_expr {
   uint8_t kind;    /* sym_kind */
   uint8_t fn;      /* sym_fn for FUN, relation for IF, sym_symkind for SYMBOL */
   uint8_t flags;   /* SYM_F_* */
-  uint8_t small;   /* order of smallness (0 = not small), see sym_small_order */
+  uint8_t small;   /* order of smallness: 0 not small, 1 a small symbol (or sin of one), k a product of k */
   uint32_t n;      /* number of args */
   int32_t index;   /* SYMBOL: index within its kind */
   uint64_t hash;
@@ -97,8 +97,6 @@ void sym_clear_error(sym_ctx* ctx);
 /* number of distinct nodes and bytes in use, for benchmarks */
 uint32_t sym_node_count(const sym_ctx* ctx);
 size_t sym_bytes(const sym_ctx* ctx);
-/* the small-variable rules are applied while building when this is on (default on) */
-void sym_set_small_rules(sym_ctx* ctx, int on);
 
 /* ---- leaves ---- */
 sym_expr* sym_num(sym_ctx* ctx, double v);
@@ -137,16 +135,12 @@ static inline int sym_is_num(const sym_expr* e) { return e->kind == SYM_NUM; }
 static inline int sym_is_zero(const sym_expr* e) { return e->kind == SYM_NUM && e->num == 0.0; }
 static inline int sym_is_one(const sym_expr* e) { return e->kind == SYM_NUM && e->num == 1.0; }
 int sym_is_nan(const sym_expr* e);
-/* smallness order: 0 for not small, 1 for a small symbol (or sin of one), k for a product of k */
-int sym_small_order(const sym_expr* e);
 /* does e depend on symbol s? (looks through intermediates) */
 int sym_depends_on(sym_ctx* ctx, sym_expr* e, sym_expr* s);
 
 /* ---- transformations (memoised per call) ---- */
 /* partial derivative de/dx, x a symbol; intermediates are differentiated through their defs */
 sym_expr* sym_diff(sym_ctx* ctx, sym_expr* e, sym_expr* x);
-/* de_i/dx for several expressions, sharing the work (Jacobian columns) */
-void sym_diff_many(sym_ctx* ctx, int n, sym_expr* const* es, sym_expr* x, sym_expr** out);
 /* total time derivative; dsym(sym) gives the time derivative of a symbol (NULL means constant);
  * time itself has derivative 1 */
 typedef sym_expr* (*sym_dsym_fn)(void* ud, sym_ctx* ctx, sym_expr* symbol);

@@ -4,7 +4,7 @@
 #include <string.h>
 
 #include "sym/expr.h"
-#include "sym/expr_internal.h"
+#include "sym/internal.h"
 
 /* rebuilds a node of e's shape from new arguments, through the canonicalising constructors */
 static sym_expr* rebuild(sym_ctx* ctx, const sym_expr* e, sym_expr** a) {
@@ -253,12 +253,6 @@ sym_expr* sym_diff(sym_ctx* ctx, sym_expr* e, sym_expr* x) {
   sym_expr* r = d_rec(&st, e);
   idmap_free(&st.memo);
   return r;
-}
-
-void sym_diff_many(sym_ctx* ctx, int n, sym_expr* const* es, sym_expr* x, sym_expr** out) {
-  diff_state st = {ctx, {0}, x, NULL, NULL, NULL};
-  for (int i = 0; i < n; i++) out[i] = d_rec(&st, es[i]);
-  idmap_free(&st.memo);
 }
 
 void sym_jvp(sym_ctx* ctx, int n, sym_expr* const* es, sym_map_fn tangent, void* ud,

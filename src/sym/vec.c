@@ -19,7 +19,6 @@ struct vec_sys {
   int nframes;
   cos_entry* cache;
   int cache_cap, cache_n;
-  int interm_cosines;
   char err[160];
 };
 
@@ -27,7 +26,6 @@ vec_sys* vec_sys_new(sym_ctx* ctx) {
   vec_sys* s = calloc(1, sizeof *s);
   if (!s) return NULL;
   s->ctx = ctx;
-  s->interm_cosines = 1;
   base_arena_init(&s->arena);
   return s;
 }
@@ -39,9 +37,7 @@ void vec_sys_free(vec_sys* s) {
   free(s);
 }
 
-sym_ctx* vec_ctx(const vec_sys* s) { return s->ctx; }
 const char* vec_error(const vec_sys* s) { return s->err[0] ? s->err : NULL; }
-void vec_set_interm_cosines(vec_sys* s, int on) { s->interm_cosines = on; }
 
 static void vfail(vec_sys* s, const char* msg) {
   if (!s->err[0]) snprintf(s->err, sizeof s->err, "%s", msg);
@@ -115,7 +111,7 @@ static void cos_matrix(vec_sys* s, const vec_frame* a, const vec_frame* b, sym_e
 
 static sym_expr* compose(vec_sys* s, sym_expr* x) {
   /* a composed cosine (a sum of products) is named once and shared */
-  if (s->interm_cosines && x->kind == SYM_ADD) return sym_interm(s->ctx, x);
+  if (x->kind == SYM_ADD) return sym_interm(s->ctx, x);
   return x;
 }
 
@@ -335,21 +331,6 @@ static sym_expr* interm_coef(void* ud, sym_ctx* c, sym_expr* e) {
 
 sym_vec vec_interm(vec_sys* s, sym_vec v) { return vec_map(s, v, interm_coef, NULL); }
 
-sym_vec vec_dt(vec_sys* s, sym_vec v, sym_dsym_fn dsym, void* ud, vec_omega_fn omega,
-               void* oud) {
-  sym_vec r = vec_zero();
-  for (int k = 0; k < v.n; k++) {
-    const vec_term* t = &v.t[k];
-    vec_term d = {sym_dt(s->ctx, t->c, dsym, ud), t->f, t->i};
-    r = vec_add(s, r, vec_make(s, &d, 1));
-    if (t->f->parent) {
-      sym_vec w = omega(oud, t->f);
-      r = vec_add(s, r, vec_scale(s, t->c, vec_cross(s, w, vec_unit(s, t->f, t->i))));
-    }
-  }
-  return r;
-}
-
 /* ---- dyadics ---- */
 static int cmp_dterm(const void* x, const void* y) {
   const dyad_term *a = x, *b = y;
@@ -507,32 +488,3 @@ sym_expr* dyad_comp(vec_sys* s, sym_dyad d, const vec_frame* f, int i, const vec
   return vec_dot(s, vec_dot_dyad(s, vec_unit(s, f, i), d), vec_unit(s, g, j));
 }
 
-/* ---- printing ---- */
-static const char axis_name[3] = {'x', 'y', 'z'};
-
-void vec_print(base_buf* b, sym_vec v) {
-  if (!v.n) {
-    base_buf_puts(b, "0");
-    return;
-  }
-  for (int k = 0; k < v.n; k++) {
-    if (k) base_buf_puts(b, " + ");
-    base_buf_putc(b, '(');
-    sym_print(b, v.t[k].c);
-    base_buf_printf(b, ")*%s.%c", v.t[k].f->name, axis_name[v.t[k].i]);
-  }
-}
-
-void dyad_print(base_buf* b, sym_dyad d) {
-  if (!d.n) {
-    base_buf_puts(b, "0");
-    return;
-  }
-  for (int k = 0; k < d.n; k++) {
-    if (k) base_buf_puts(b, " + ");
-    base_buf_putc(b, '(');
-    sym_print(b, d.t[k].c);
-    base_buf_printf(b, ")*(%s.%c %s.%c)", d.t[k].f1->name, axis_name[d.t[k].i1], d.t[k].f2->name,
-                    axis_name[d.t[k].i2]);
-  }
-}

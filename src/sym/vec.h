@@ -53,7 +53,6 @@ struct vec_frame {
 
 vec_sys* vec_sys_new(sym_ctx* ctx);
 void vec_sys_free(vec_sys* s);
-sym_ctx* vec_ctx(const vec_sys* s);
 /* first error (a frame of another system, ...), NULL if none */
 const char* vec_error(const vec_sys* s);
 
@@ -64,8 +63,6 @@ const vec_frame* vec_frame_new(vec_sys* s, const char* name, const vec_frame* pa
                                sym_expr* const R[9]);
 /* direction cosine a_i . b_j */
 sym_expr* vec_cos(vec_sys* s, const vec_frame* a, int i, const vec_frame* b, int j);
-/* whether intermediate variables are introduced for composed direction cosines (default on) */
-void vec_set_interm_cosines(vec_sys* s, int on);
 
 /* ---- vectors ---- */
 sym_vec vec_zero(void);
@@ -89,11 +86,6 @@ sym_vec vec_interm(vec_sys* s, sym_vec v);
 typedef sym_expr* (*vec_coef_fn)(void* ud, sym_ctx* ctx, sym_expr* c);
 sym_vec vec_map(vec_sys* s, sym_vec v, vec_coef_fn fn, void* ud);
 int vec_is_zero(sym_vec v);
-/* time derivative in the root frame, given symbol rates (sym_dt) and the angular velocity of each
- * frame in the root (omega(f)); d/dt(c f_i) = c' f_i + c omega_f x f_i */
-typedef sym_vec (*vec_omega_fn)(void* ud, const vec_frame* f);
-sym_vec vec_dt(vec_sys* s, sym_vec v, sym_dsym_fn dsym, void* ud, vec_omega_fn omega,
-               void* oud);
 
 /* ---- dyadics ---- */
 sym_dyad dyad_zero(void);
@@ -114,8 +106,5 @@ sym_dyad dyad_interm(vec_sys* s, sym_dyad d);
 /* component f_i . D . g_j */
 sym_expr* dyad_comp(vec_sys* s, sym_dyad d, const vec_frame* f, int i, const vec_frame* g, int j);
 
-/* ---- printing (listings) ---- */
-void vec_print(base_buf* b, sym_vec v);
-void dyad_print(base_buf* b, sym_dyad d);
 
 #endif

@@ -8,7 +8,7 @@
 #include <libxml/xmlschemas.h>
 #include <libxml/xpath.h>
 
-#include "../../templates/kf_runtime_info.h"
+#include "kf_runtime_info.h"
 #include "check.h"
 #include "emit/modeldesc.h"
 

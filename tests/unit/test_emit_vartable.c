@@ -1,7 +1,7 @@
 #include <string.h>
 
-#include "../../templates/kf_model.h"
-#include "../../templates/kf_runtime_info.h"
+#include "kf_model.h"
+#include "kf_runtime_info.h"
 #include "check.h"
 #include "emit/vartable.h"
 

@@ -1,6 +1,6 @@
 /* sym internals shared by expr.c, transform.c and vec.c; not for other layers */
-#ifndef KF_SYM_EXPR_INTERNAL_H
-#define KF_SYM_EXPR_INTERNAL_H
+#ifndef KF_SYM_INTERNAL_H
+#define KF_SYM_INTERNAL_H
 
 #include "sym/expr.h"
 
@@ -22,7 +22,7 @@ struct sym_ctx {
   uint32_t table_cap, table_n;
   uint32_t next_id;
   sym_expr *zero, *one, *nan;
-  int small_rules, nsmall;
+  int nsmall;
   sym_expr** syms[SYM_NSYMKINDS]; /* symbols by kind and index */
   int nsyms[SYM_NSYMKINDS], nsyms_cap[SYM_NSYMKINDS];
   idmap interm_of, const_of; /* definition id -> named symbol */
