@@ -203,13 +203,33 @@ static void test_document(void) {
   CHECK(xpath_num(doc, "//DefaultExperiment/@tolerance") == 1e-8);
   CHECK(xpath_num(doc, "//DefaultExperiment/@stepSize") == 0.01);
 
-  /* variables: one per table row, in table order, with the table's value references */
+  /* variables: one per table row, in table order */
   CHECK(xpath_num(doc, "count(//ModelVariables/ScalarVariable)") == t.nvars);
-  for (int i = 0; i < t.nvars; i++) {
-    CHECK(index_of(doc, t.vars[i].name) == i + 1);
+  for (int i = 0; i < t.nvars; i++) CHECK(index_of(doc, t.vars[i].name) == i + 1);
+  /* value references as templates/kf_model.h lays the Real array out, worked out here for the
+   * 4 states, 3 parameters, 1 input and 3 outputs of build(): x[0..3] | dx[4..7] | p[8..10] |
+   * in[11] | y[12..14] | the max-step setting at kf_nreal = 15; the solver is Integer 0 */
+  static const struct {
+    const char* name;
+    const char* type;
+    int vr;
+  } layout[] = {{"q_x", "Real", 0},          {"q_theta", "Real", 1},     {"u_x", "Real", 2},
+                {"u_theta", "Real", 3},      {"der(q_x)", "Real", 4},    {"der(q_theta)", "Real", 5},
+                {"der(u_x)", "Real", 6},     {"der(u_theta)", "Real", 7}, {"m", "Real", 8},
+                {"L", "Real", 9},            {"c", "Real", 10},          {"F", "Real", 11},
+                {"tip_x", "Real", 12},       {"speed", "Real", 13},      {"unknown_deps", "Real", 14},
+                {KF_MAX_STEP_NAME, "Real", 15}, {KF_SOLVER_NAME, "Integer", 0}};
+  int nlayout = (int)(sizeof layout / sizeof *layout);
+  CHECK(nlayout == t.nvars);
+  for (int k = 0; k < nlayout; k++) {
     base_buf e = {0};
-    base_buf_printf(&e, "//ScalarVariable[%d]/@valueReference", i + 1);
-    CHECK(xpath_num(doc, e.data) == t.vars[i].vr);
+    base_buf_printf(&e, "//ScalarVariable[@name='%s']/@valueReference", layout[k].name);
+    double vr = xpath_num(doc, e.data);
+    if (vr != layout[k].vr) fprintf(stderr, "  %s: valueReference %g, expected %d\n", layout[k].name, vr, layout[k].vr);
+    CHECK(vr == layout[k].vr);
+    base_buf_free(&e);
+    base_buf_printf(&e, "count(//ScalarVariable[@name='%s']/%s)", layout[k].name, layout[k].type);
+    CHECK(xpath_num(doc, e.data) == 1);
     base_buf_free(&e);
   }
   /* derivative attributes point at their states */
