@@ -50,16 +50,16 @@ def test_the_container_fmu_is_valid(container):
 
 def test_container_and_master_agree(master, container):
     """Same FMU binaries, same calls with the same arguments in the same order: the same
-    floating-point operations, so the runs agree to rounding (1e-12, observed 0); a different
+    floating-point operations, so the runs agree to the last bit (asserted exactly); a different
     scheme is no rounding away (next test)."""
     _, c = container
     assert len(c["time"]) == len(master["time"]) == int(round(T_END / H)) + 1
     assert np.allclose(c["time"], master["time"], rtol=0, atol=1e-9)
     for name in TRAJECTORIES:
         diff = np.max(np.abs(c[name] - master[name]))
-        scale = 1e-12 * max(1.0, np.max(np.abs(master[name])))
         print(f"container - master, {name}: {diff:.3g}")
-        assert diff <= scale, f"{name}: container and master differ by {diff:.3g}"
+        assert np.array_equal(c[name], master[name]), \
+            f"{name}: container and master differ by {diff:.3g}"
 
 
 def test_the_comparison_sees_the_coupling_order(fmus, container):

@@ -120,10 +120,18 @@ int main(int argc, char** argv) {
   fi.model_c = code;
   fi.model_description = md.data;
   fi.documentation = doc.data;
+  /* a test tool, not installed: the runtime of the tree it is compiled from, found from this
+   * file's own path (tests/fmu/fmu_pack.c -> templates/), unless $KANEFMU_TEMPLATES names one */
+  base_buf tdir = {0};
+  const char* slash = strrchr(__FILE__, '/');
+  if (slash) base_buf_printf(&tdir, "%.*s/../../templates", (int)(slash - __FILE__), __FILE__);
+  const char* env = getenv("KANEFMU_TEMPLATES");
+  fi.templates_dir = env && *env ? env : tdir.data;
   if (fmu_build(argv[2], &d, &fi) != BASE_OK) return fail(&d, "fmu_build");
   base_buf_free(&md);
   base_buf_free(&doc);
   base_buf_free(&eq);
+  base_buf_free(&tdir);
   free(code);
   base_arena_free(&a);
   base_diags_free(&d);
