@@ -37,7 +37,40 @@ static void srot(sym_ctx* c, int axis, sym_expr* q, sym_expr* R[9]) {
   R[3 * k + k] = co;
 }
 
+/* a chain of 5000 frames, past the 4096 once allowed (whose end was a NULL frame and a crash
+ * in src/mb): the cosine between its ends is that of the summed angles about one axis */
+static void test_many_frames(void) {
+  sym_ctx* c = sym_ctx_new();
+  vec_sys* s = vec_sys_new(c);
+  const vec_frame* f = vec_root(s, "N");
+  const vec_frame* N = f;
+  enum { NF = 5000 };
+  sym_expr* R[9];
+  double a = 1e-3;
+  for (int k = 0; k < NF && f; k++) {
+    double cs = cos(a), sn = sin(a);
+    for (int m = 0; m < 9; m++) R[m] = sym_zero(c);
+    R[0] = sym_one(c);
+    R[4] = R[8] = sym_num(c, cs);
+    R[5] = sym_num(c, sn);
+    R[7] = sym_num(c, -sn);
+    char name[32];
+    snprintf(name, sizeof name, "F%d", k);
+    f = vec_frame_new(s, name, f, R);
+  }
+  CHECK(f != NULL);
+  CHECK(vec_error(s) == NULL);
+  if (f) {
+    sym_expr* yy = vec_cos(s, N, 1, f, 1);
+    CHECK(yy->kind == SYM_NUM);
+    CHECK_NEAR(yy->num, cos(NF * a), 1e-9);
+  }
+  vec_sys_free(s);
+  sym_ctx_free(c);
+}
+
 int main(void) {
+  test_many_frames();
   sym_ctx* c = sym_ctx_new();
   vec_sys* s = vec_sys_new(c);
   sym_expr* q[5];
