@@ -61,6 +61,20 @@ static void mem_free(void* p, size_t size) {
   mem_in_use -= size < mem_in_use ? size : mem_in_use;
 }
 
+static size_t counted_bytes(size_t n, size_t size) {
+  size_t b = n * size;
+  return b > 0 ? b : 1;
+}
+
+void* base_calloc_counted(size_t n, size_t size) {
+  if (size && n > SIZE_MAX / size) return NULL;
+  void* p = mem_realloc(NULL, 0, counted_bytes(n, size));
+  if (p) memset(p, 0, counted_bytes(n, size));
+  return p;
+}
+
+void base_free_counted(void* p, size_t n, size_t size) { mem_free(p, counted_bytes(n, size)); }
+
 /* ---- arena ---- */
 struct base_arena_block {
   base_arena_block* next;

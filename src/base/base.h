@@ -23,6 +23,10 @@ size_t base_memory_in_use(void);
 int base_memory_exhausted(void);
 /* "memory limit of 4096 MiB reached (KANEFMU_MEMORY_LIMIT sets it)" or "out of memory" */
 const char* base_oom_message(void);
+/* zeroed n x size bytes counted against the limit (the large tables of sym and mb); NULL when
+ * refused. Freed with the same n and size. */
+void* base_calloc_counted(size_t n, size_t size);
+void base_free_counted(void* p, size_t n, size_t size);
 
 /* ---- arena: bump allocation, freed all at once ---- */
 typedef struct base_arena_block base_arena_block;

@@ -521,17 +521,25 @@ static void loads(mb_work* w) {
 static void dynamics(mb_work* w) {
   mb_system* sys = w->sys;
   int n = sys->n;
-  sym_expr*** Mt = calloc((size_t)n * n, sizeof *Mt); /* term lists per entry */
-  int* Mn = calloc((size_t)n * n, sizeof *Mn);
+  const size_t nn = (size_t)n * (size_t)n + 1;
+  sym_expr*** Mt = base_calloc_counted(nn, sizeof *Mt); /* term lists per entry */
+  int* Mn = base_calloc_counted(nn, sizeof *Mn);
   int nb = w->m->nbodies;
   sym_expr*** fterms = calloc((size_t)n + 1, sizeof *fterms);
   int* fn = calloc((size_t)n + 1, sizeof *fn);
   sym_vec* Iw = malloc((size_t)(n + 1) * sizeof *Iw);
   sym_vec* mv = malloc((size_t)(n + 1) * sizeof *mv);
   int ok = Mt && Mn && fterms && fn && Iw && mv;
-  for (int i = 0; ok && i < n * n; i++) ok = (Mt[i] = malloc((size_t)(2 * nb + 1) * sizeof **Mt)) != NULL;
-  for (int i = 0; ok && i < n; i++) ok = (fterms[i] = malloc((size_t)(4 * nb + 1) * sizeof **fterms)) != NULL;
-  if (!ok) nb = 0, oom(w);
+  /* the term lists grow as n^2 nb: counted against the memory limit */
+  const size_t mcap = (size_t)(2 * nb + 1), fcap = (size_t)(4 * nb + 1);
+  for (int i = 0; ok && i < n * n; i++) ok = (Mt[i] = base_calloc_counted(mcap, sizeof **Mt)) != NULL;
+  for (int i = 0; ok && i < n; i++) ok = (fterms[i] = base_calloc_counted(fcap, sizeof **fterms)) != NULL;
+  if (!ok) {
+    char msg[200];
+    snprintf(msg, sizeof msg, "the mass matrix of %d dofs: %s", n, base_oom_message());
+    report(w, msg);
+    nb = 0;
+  }
   for (int b = 0; b < nb; b++) {
     mb_work_body* wb = &w->wb[b];
     int has_m = !sym_is_zero(wb->mprime);
@@ -587,10 +595,10 @@ static void dynamics(mb_work* w) {
       sys->M[i * n + j] = sys->M[j * n + i] = e;
     }
   }
-  for (int i = 0; Mt && i < n * n; i++) free(Mt[i]);
-  for (int i = 0; fterms && i < n; i++) free(fterms[i]);
-  free(Mt);
-  free(Mn);
+  for (int i = 0; Mt && i < n * n; i++) base_free_counted(Mt[i], mcap, sizeof **Mt);
+  for (int i = 0; fterms && i < n; i++) base_free_counted(fterms[i], fcap, sizeof **fterms);
+  base_free_counted(Mt, nn, sizeof *Mt);
+  base_free_counted(Mn, nn, sizeof *Mn);
   free(fterms);
   free(fn);
   free(Iw);

@@ -98,7 +98,7 @@ sym_ctx* sym_ctx_new(void) {
 void sym_ctx_free(sym_ctx* ctx) {
   if (!ctx) return;
   base_arena_free(&ctx->arena);
-  free(ctx->table);
+  base_free_counted(ctx->table, ctx->table_cap, sizeof *ctx->table);
   for (int k = 0; k < SYM_NSYMKINDS; k++) free(ctx->syms[k]);
   idmap_free(&ctx->interm_of);
   idmap_free(&ctx->const_of);
@@ -143,7 +143,7 @@ static int node_equal(const sym_expr* e, int kind, int fn, double num, uint32_t 
 
 static void table_grow(sym_ctx* ctx) {
   uint32_t cap = ctx->table_cap ? 2 * ctx->table_cap : 4096;
-  sym_expr** t = calloc(cap, sizeof *t);
+  sym_expr** t = base_calloc_counted(cap, sizeof *t);
   if (!t) return;
   for (uint32_t i = 0; i < ctx->table_cap; i++) {
     sym_expr* e = ctx->table[i];
@@ -152,7 +152,7 @@ static void table_grow(sym_ctx* ctx) {
     while (t[h]) h = (h + 1) & (cap - 1);
     t[h] = e;
   }
-  free(ctx->table);
+  base_free_counted(ctx->table, ctx->table_cap, sizeof *ctx->table);
   ctx->table = t;
   ctx->table_cap = cap;
 }

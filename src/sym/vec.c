@@ -35,7 +35,7 @@ vec_sys* vec_sys_new(sym_ctx* ctx) {
 void vec_sys_free(vec_sys* s) {
   if (!s) return;
   base_arena_free(&s->arena);
-  free(s->cache);
+  base_free_counted(s->cache, (size_t)s->cache_cap, sizeof *s->cache);
   free(s);
 }
 
@@ -99,8 +99,11 @@ const vec_frame* vec_frame_new(vec_sys* s, const char* name, const vec_frame* pa
 static cos_entry* cache_slot(vec_sys* s, int a, int b, int create) {
   if (create && 2 * (s->cache_n + 1) > s->cache_cap) {
     int cap = s->cache_cap ? 2 * s->cache_cap : 256;
-    cos_entry* c = malloc((size_t)cap * sizeof *c);
-    if (!c) return NULL;
+    cos_entry* c = base_calloc_counted((size_t)cap, sizeof *c);
+    if (!c) {
+      vfail(s, base_oom_message());
+      return NULL;
+    }
     for (int i = 0; i < cap; i++) c[i].a = -1;
     for (int i = 0; i < s->cache_cap; i++) {
       if (s->cache[i].a < 0) continue;
@@ -108,7 +111,7 @@ static cos_entry* cache_slot(vec_sys* s, int a, int b, int create) {
       while (c[h].a >= 0) h = (h + 1) & (unsigned)(cap - 1);
       c[h] = s->cache[i];
     }
-    free(s->cache);
+    base_free_counted(s->cache, (size_t)s->cache_cap, sizeof *s->cache);
     s->cache = c;
     s->cache_cap = cap;
   }

@@ -92,8 +92,19 @@ def test_the_memory_limit_stops_a_model_that_grows_without_bound(kanefmu, tmp_pa
     # a star of 4095 rotating bodies once grew to 23 GB; under a 256 MiB limit it stops at once
     model = tmp_path / "star.xml"
     model.write_text(star(4095))
-    r = run(kanefmu, "stats", str(model), env={"KANEFMU_MEMORY_LIMIT": "256"}, timeout=60)
+    env = dict(os.environ, KANEFMU_MEMORY_LIMIT="256")
+    with open(tmp_path / "err", "w+") as err:
+        p = subprocess.Popen([str(kanefmu), "stats", str(model)], stdout=subprocess.PIPE,
+                             stderr=err, env=env)
+        _, status, usage = os.wait4(p.pid, 0)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        out = p.stdout.read().decode()
+        p.stdout.close()
+        err.seek(0)
+        r = subprocess.CompletedProcess(p.args, p.returncode, out, err.read())
     assert r.returncode == 1, r.stderr
+    # the peak resident size stays near the limit (ru_maxrss is in KiB on Linux)
+    assert usage.ru_maxrss < 320 * 1024, usage.ru_maxrss
     m = re.search(rf"{re.escape(str(model))}:(\d+):\d+: error: forming the equations of motion at "
                   r"body 'b(\d+)': memory limit of 256 MiB reached \(KANEFMU_MEMORY_LIMIT sets it\)",
                   r.stderr)
