@@ -14,6 +14,15 @@ if(KANEFMU_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# the sanitizer tree of scripts/test.sh (build-asan/): AddressSanitizer and UndefinedBehaviorSanitizer
+# on the tool, its libraries and the runtime's tests; with clang also the libFuzzer targets
+option(KANEFMU_SANITIZE "build with -fsanitize=address,undefined" OFF)
+if(KANEFMU_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(LibXml2 REQUIRED)
 find_package(ZLIB REQUIRED)

@@ -47,7 +47,7 @@ void sym_tape_set_pair_cse(int on) { g_pair_cse = on != 0; }
 /* grows arr (of cap elements) to hold need elements; clears ok on failure */
 #define VGROW(ok, arr, cap, need)                              \
   do {                                                         \
-    if ((need) > (cap)) {                                      \
+    if ((need) > (cap) || !(arr)) { /* never NULL: arr + 0 is defined */ \
       uint32_t nc_ = (cap) ? (cap) : 16;                       \
       while (nc_ < (need)) nc_ *= 2;                           \
       void* np_ = realloc((arr), (size_t)nc_ * sizeof *(arr)); \
@@ -1222,7 +1222,7 @@ static uint32_t ct_negate(ctb* b, uint32_t c) {
     return c;
   }
   if (d->type == CT_ADD) {
-    uint32_t* k = b->t->kid + d->kid;
+    uint32_t* k = b->t->kid ? b->t->kid + d->kid : NULL;
     char* op = b->t->kop + d->kid;
     uint32_t plus = 0;
     for (uint32_t i = 1; i < d->n; i++) {
@@ -1409,7 +1409,7 @@ static void ct_print(const printer* p, uint32_t c, int minprec) {
   base_buf* b = p->b;
   int paren = ct_prec(t, c) < minprec;
   if (paren) base_buf_putc(b, '(');
-  const uint32_t* k = t->kid + d->kid;
+  const uint32_t* k = t->kid ? t->kid + d->kid : NULL;
   switch (d->type) {
     case CT_LIT: put_lit(b, d->lit); break;
     case CT_SYM:
@@ -1492,7 +1492,7 @@ static double leaf_eval(sym_ctx* ctx, const sym_expr* s, const sym_env* env) {
 /* evaluates in the order the printed C does */
 static double ct_eval(const sym_tape* t, uint32_t c, const double* tmp, const sym_env* env) {
   const ctnode* d = &t->ct[c];
-  const uint32_t* k = t->kid + d->kid;
+  const uint32_t* k = t->kid ? t->kid + d->kid : NULL;
   switch (d->type) {
     case CT_LIT: return d->lit;
     case CT_SYM: return leaf_eval(t->ctx, d->sym, env);

@@ -103,8 +103,10 @@ def test_the_memory_limit_stops_a_model_that_grows_without_bound(kanefmu, tmp_pa
         err.seek(0)
         r = subprocess.CompletedProcess(p.args, p.returncode, out, err.read())
     assert r.returncode == 1, r.stderr
-    # the peak resident size stays near the limit (ru_maxrss is in KiB on Linux)
-    assert usage.ru_maxrss < 320 * 1024, usage.ru_maxrss
+    # the peak resident size stays near the limit (ru_maxrss is in KiB on Linux); under the
+    # sanitizers (scripts/test.sh sets KANEFMU_SANITIZED) their shadow and quarantine come on top
+    bound_mib = 768 if os.environ.get("KANEFMU_SANITIZED") else 320
+    assert usage.ru_maxrss < bound_mib * 1024, usage.ru_maxrss
     m = re.search(rf"{re.escape(str(model))}:(\d+):\d+: error: forming the equations of motion at "
                   r"body 'b(\d+)': memory limit of 256 MiB reached \(KANEFMU_MEMORY_LIMIT sets it\)",
                   r.stderr)
