@@ -20,6 +20,10 @@ option(KANEFMU_SANITIZE "build with -fsanitize=address,undefined" OFF)
 if(KANEFMU_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
+  if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+    # coverage for the fuzz targets of tests/robust (linked with -fsanitize=fuzzer there)
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
 
