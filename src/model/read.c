@@ -386,6 +386,13 @@ static void on_xml_error(void* ud, xmlErrorPtr err) {
         }
       if (at) l = mdl_text_loc(t, at, 1);
       snprintf(msg, sizeof msg, "attribute '%s' is given twice", nm);
+    } else if (err->code == XML_ERR_ENTITY_LOOP) {
+      size_t i = off < t->len ? off : t->len - 1;
+      while (i > ls && t->text[i] != '&') i--;
+      if (t->text[i] == '&') l = mdl_text_loc(t, i, 1);
+      snprintf(msg, sizeof msg,
+               "an entity that expands without bound (entities are not supported: write out "
+               "the text)");
     } else if (err->code == XML_ERR_LT_IN_ATTRIBUTE) {
       snprintf(msg, sizeof msg, "'<' in an attribute value: write it as &lt;");
     }
@@ -1372,6 +1379,37 @@ static void read_rest(reader* rd) {
   }
 }
 
+/* entities declared in a DOCTYPE are not expanded (the schema validator cannot see through
+ * them, and the places of what they hold would be lost): the first reference to one is an error
+ * at the reference itself */
+static int refuse_entities(reader* rd) {
+  xmlDtdPtr dtd = rd->doc->intSubset;
+  if (!dtd) return 0;
+  const mdl_text* t = &rd->r.text;
+  size_t best = (size_t)-1;
+  const char* name = NULL;
+  for (xmlNode* c = dtd->children; c; c = c->next) {
+    if (c->type != XML_ENTITY_DECL || !c->name) continue;
+    size_t k = strlen((const char*)c->name);
+    for (const char* p = strchr(t->text, '&'); p; p = strchr(p + 1, '&')) {
+      size_t at = (size_t)(p - t->text);
+      if (strncmp(p + 1, (const char*)c->name, k) == 0 && p[k + 1] == ';' && at < best &&
+          p > t->text && !(p[-1] == '!' || p[-1] == '%')) {
+        /* inside the DOCTYPE itself a reference belongs to a declaration: skip those */
+        const char* close = strstr(t->text, "]>");
+        if (close && p < close) continue;
+        best = at;
+        name = (const char*)c->name;
+        break;
+      }
+    }
+  }
+  if (!name) return 0;
+  mdl_err(&rd->r, BASE_ERR_INPUT, mdl_text_loc(t, best, 1),
+          "the entity '&%s;' is not supported: write out the text it stands for", name);
+  return -1;
+}
+
 void mdl_free(mdl_model* m) {
   if (!m) return;
   base_arena_free(&m->arena);
@@ -1418,6 +1456,7 @@ mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags
       base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1}, "XML: cannot parse the model");
     goto fail;
   }
+  if (refuse_entities(&rd) < 0) goto fail;
   rd.root = xmlDocGetRootElement(rd.doc);
   if (!rd.root) {
     base_error(diags, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "XML: no root element");

@@ -41,6 +41,16 @@ CASES = [
     ("xml_two_roots", HEAD + "</model>\n@@<model name=\"u\"/>\n", "Extra content"),
     ("xml_bad_decl", '<?xml version="1.0"?>\n<?xml@@ version="1.0"?>\n<model name="t"/>\n',
      "XML declaration allowed only"),
+    ("xml_entity_element", '<?xml version="1.0"?>\n<!DOCTYPE model [\n'
+     '<!ENTITY arm \'<body name="arm" parent="N" mass="1"/>\'>\n]>\n<model name="t">\n  @@&arm;\n'
+     '</model>\n', "the entity '&arm;' is not supported"),
+    ("xml_entity_attribute", '<?xml version="1.0"?>\n<!DOCTYPE model [<!ENTITY one "1">]>\n'
+     '<model name="t">\n  <parameter name="a" value="@@&one;"/>\n</model>\n',
+     "the entity '&one;' is not supported"),
+    ("xml_entity_bomb", '<?xml version="1.0"?>\n<!DOCTYPE model [\n<!ENTITY a "aaaaaaaaaa">\n'
+     + "".join(f'<!ENTITY {chr(98 + i)} "{("&" + chr(97 + i) + ";") * 10}">\n' for i in range(9))
+     + ']>\n<model name="t">\n  <parameter name="p" value="@@&j;"/>\n</model>\n',
+     "an entity that expands without bound"),
     # ---- the schema ------------------------------------------------------------------------
     ("schema_root", '<?xml version="1.0"?>\n@@<modell name="t"/>\n', "modell"),
     ("schema_unknown_element", model("  @@<bodie name=\"x\" parent=\"N\"/>"), "bodie"),
