@@ -292,5 +292,8 @@ base_code emit_modeldesc_write(base_buf* out, base_diags* diags, const emit_vart
   }
   base_buf_puts(out, (const char*)xmlBufferContent(xb));
   xmlBufferFree(xb);
+  if (out->failed)
+    return base_error(diags, BASE_ERR_MEMORY, nowhere, "modelDescription.xml: %s",
+                      base_oom_message());
   return BASE_OK;
 }

@@ -372,6 +372,10 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
   if (!in || !is_c_identifier(in->model_identifier))
     return base_error(diags, BASE_ERR_INPUT, nowhere, "model identifier '%s' is not a C identifier",
                       in && in->model_identifier ? in->model_identifier : "(none)");
+  /* a text an earlier stage could not finish (the memory limit) is not packed half-written */
+  if (base_memory_exhausted())
+    return base_error(diags, BASE_ERR_MEMORY, nowhere, "cannot build the FMU: %s",
+                      base_oom_message());
   if (!in->model_c || !in->model_description)
     return base_error(diags, BASE_ERR_INPUT, nowhere,
                       "fmu_build needs model.c and "
