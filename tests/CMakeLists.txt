@@ -31,6 +31,10 @@ set_tests_properties(test_emit_modeldesc PROPERTIES ENVIRONMENT "KANEFMU_FMI2_SC
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/CMakeLists.txt)
   add_subdirectory(runtime)
 endif()
+# fuzz targets and the lifecycle under valgrind (needs the runtime's FMU libraries)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/CMakeLists.txt)
+  add_subdirectory(robust)
+endif()
 # drivers of the FMU packaging tests (tests/fmu/*.py)
 add_subdirectory(fmu)
 # benchmarks are built, not run, by ctest
