@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "fmu/zip.h"
@@ -209,6 +210,12 @@ fail:
   return -1;
 }
 
+static void sleep_ms(int ms) {
+  struct timespec ts = {ms / 1000, (long)(ms % 1000) * 1000000L};
+  while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+  }
+}
+
 /* ---- signals: a build stopped by SIGINT/SIGTERM/SIGHUP cleans up first ---- */
 static volatile sig_atomic_t stop_signal;
 static void on_stop_signal(int sig) { stop_signal = sig; }
@@ -248,10 +255,7 @@ static int run(base_buf* output, const char* dir, char* const* argv, const fmu_i
   double t0 = base_now_ms();
   int slow_said = 0;
   for (;;) {
-    if (stop_signal) {
-      kill(-pid, SIGKILL);
-      break;
-    }
+    if (stop_signal) break;
     struct pollfd pf = {fd[0], POLLIN, 0};
     int pr = poll(&pf, 1, 250);
     if (pr < 0 && errno != EINTR) break;
@@ -267,12 +271,19 @@ static int run(base_buf* output, const char* dir, char* const* argv, const fmu_i
   }
   close(fd[0]);
   int status;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return -1;
   if (stop_signal) {
-    kill(-pid, SIGKILL); /* what the compiler driver had started, if it outlived it */
+    /* SIGTERM first, so that the compiler removes its own temporary files; what is left of the
+     * group after 2 s is killed */
+    kill(-pid, SIGTERM);
+    for (int i = 0; i < 200 && waitpid(pid, &status, WNOHANG) == 0; i++) sleep_ms(10);
+    kill(-pid, SIGKILL);
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    for (int i = 0; i < 200 && kill(-pid, 0) == 0; i++) sleep_ms(10); /* the rest of the group */
     return -2;
   }
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return -1;
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
