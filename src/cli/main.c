@@ -337,7 +337,13 @@ static int cmd_build(const args* a) {
   emit_cgen_stats st;
   double t0 = base_now_ms();
   int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
-  if (!rc) rc = emit_modeldesc_write(&md, &d, &t, guid, NULL) != BASE_OK;
+  char** sources = NULL; /* <SourceFiles>: what sources/ rebuilds the binary from */
+  int nsources = rc ? -1 : fmu_source_files(&sources, &d, NULL);
+  if (nsources < 0) rc = 1;
+  if (!rc)
+    rc = emit_modeldesc_write_sources(&md, &d, &t, guid, NULL, (const char* const*)sources,
+                                      nsources) != BASE_OK;
+  fmu_recipe_free(sources, nsources > 0 ? nsources : 0);
   if (!rc) {
     mb_listing(&listing, s);
     emit_docs_write(&doc, &t, listing.data);

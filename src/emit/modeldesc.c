@@ -209,8 +209,26 @@ static void md_model_structure(md_writer* m, const emit_vartable* t) {
   md_end(m);
 }
 
+/* <SourceFiles> of an interface: the C files in sources/ that build the binary */
+static void md_source_files(md_writer* m, const char* const* files, int n) {
+  if (n <= 0) return;
+  md_start(m, "SourceFiles");
+  for (int i = 0; i < n; i++) {
+    md_start(m, "File");
+    md_attr(m, "name", files[i]);
+    md_end(m);
+  }
+  md_end(m);
+}
+
 base_code emit_modeldesc_write(base_buf* out, base_diags* diags, const emit_vartable* t,
                                const char* guid, const char* date_time) {
+  return emit_modeldesc_write_sources(out, diags, t, guid, date_time, NULL, 0);
+}
+
+base_code emit_modeldesc_write_sources(base_buf* out, base_diags* diags, const emit_vartable* t,
+                                       const char* guid, const char* date_time,
+                                       const char* const* source_files, int nsource_files) {
   base_loc nowhere = {0};
   base_code rc = emit_vartable_check(diags, t);
   if (rc != BASE_OK) return rc;
@@ -247,10 +265,12 @@ base_code emit_modeldesc_write(base_buf* out, base_diags* diags, const emit_vart
   md_start(&m, "ModelExchange");
   md_attr(&m, "modelIdentifier", t->model_identifier);
   md_capabilities(&m, 0);
+  md_source_files(&m, source_files, nsource_files);
   md_end(&m);
   md_start(&m, "CoSimulation");
   md_attr(&m, "modelIdentifier", t->model_identifier);
   md_capabilities(&m, 1);
+  md_source_files(&m, source_files, nsource_files);
   md_end(&m);
 
   if (units.nunits) {

@@ -23,5 +23,10 @@ void emit_generation_time(char out[21]);
  * Checks the table first (emit_vartable_check); returns BASE_OK or the error recorded. */
 base_code emit_modeldesc_write(base_buf* out, base_diags* diags, const emit_vartable* t,
                                const char* guid, const char* date_time);
+/* the same, declaring source_files (names in the FMU's sources/) as <SourceFiles> of both
+ * interfaces, so that importers can rebuild the binary */
+base_code emit_modeldesc_write_sources(base_buf* out, base_diags* diags, const emit_vartable* t,
+                                       const char* guid, const char* date_time,
+                                       const char* const* source_files, int nsource_files);
 
 #endif

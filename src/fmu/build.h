@@ -34,6 +34,10 @@ typedef struct {
  * file and directory, and are then raised again with the handlers the caller had. */
 base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in);
 
+/* the C files the recipe compiles, as named in the FMU's sources/ (the runtime's kf_rt_*.c, then
+ * model.c), for <SourceFiles>; malloc'd (fmu_recipe_free), returns the count or -1 with an error */
+int fmu_source_files(char*** files, base_diags* diags, const fmu_input* in);
+
 /* where the recipe and the runtime sources are: in->templates_dir, $KANEFMU_TEMPLATES or the
  * source tree's templates/ */
 const char* fmu_templates_dir(const fmu_input* in);
