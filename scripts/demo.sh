@@ -53,6 +53,8 @@ step "simulate and plot"
 .venv/bin/python scripts/simulate_plot.py "$fmu" -o "$png" --stop-time 30 --step-size 0.01 \
   --input "Tclock=where(t < 5, 0.2, where(t < 10, -0.2, 0))" \
   --input "Tcamera=where(t < 5, -0.5, where(t < 10, 0.5, 0))" \
+  --group "attitude=phi,theta,psi" --group "joint angles=clock_angle,camera_angle" \
+  --group "rates=clock_rate,camera_rate,wx,wy,wz" --group "boom=boom_E,boom_F" \
   || die "simulating $fmu failed"
 
 echo

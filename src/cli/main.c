@@ -126,7 +126,7 @@ static void on_build_progress(void* ctx, const char* what, double ms) {
   (void)ctx;
   if (ms >= 0)
     stage(what, ms);
-  else if (g_args && (g_args->verbose || !strcmp(what, "slow")))
+  else if (g_args && (g_args->verbose || (!strcmp(what, "slow") && !g_args->quiet)))
     fprintf(stderr, "kanefmu: %s\n",
             !strcmp(what, "slow") ? "still compiling the generated C (large models take minutes)"
                                   : what);
