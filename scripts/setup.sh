@@ -11,7 +11,7 @@ say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
 
 debs=(build-essential cmake pkg-config libsundials-dev libxml2-dev libxml2-utils zlib1g-dev
-      libminizip-dev python3-venv unzip)
+      libminizip-dev python3-venv unzip chromium)
 
 # --- Debian packages -------------------------------------------------------------------------
 if command -v dpkg-query >/dev/null 2>&1; then

@@ -38,6 +38,8 @@ static void usage(FILE* f) {
 static const char common_help[] =
     "  -v                    print each stage (derive, generate, compile, zip) and its time\n"
     "  -q                    no warnings (errors are still printed)\n"
+    "  --pose-outputs        every body's origin, mass center and axes as outputs\n"
+    "                        (for scripts/view.py)\n"
     "  -h, --help            this help\n"
     "URDF files (docs/urdf.md):\n"
     "  --floating-base       the root link moves freely (6 DOF); default: fixed to N\n"
@@ -94,7 +96,7 @@ static int write_atomic(const char* path, const char* text, size_t n, base_diags
 typedef struct {
   const char* model_path;
   const char* out;
-  int verbose, quiet;
+  int verbose, quiet, pose_outputs;
   mdl_urdf_options urdf;
   const char* pose[64];
 } args;
@@ -159,6 +161,8 @@ static int parse_args(const char* cmd, int argc, char** argv, args* a) {
       a->verbose = 1;
     } else if (!strcmp(o, "-q")) {
       a->quiet = 1;
+    } else if (!strcmp(o, "--pose-outputs")) {
+      a->pose_outputs = 1;
     } else if (!strcmp(o, "--floating-base")) {
       a->urdf.floating_base = 1;
     } else if (!strcmp(o, "-o") || !strcmp(o, "--gravity") || !strcmp(o, "--snap") ||
@@ -215,6 +219,7 @@ static mb_system* formulate(const args* a, mdl_model** model, base_diags* d, bas
   mdl_read_options ro = {&a->urdf, converted};
   *model = mdl_read_file_opts(a->model_path, &ro, d);
   if (!*model) return NULL;
+  if (a->pose_outputs && mdl_add_pose_outputs(*model, d) != BASE_OK) return NULL;
   mb_system* s = mb_formulate(*model, d);
   if (s) stage("derive", base_now_ms() - t0);
   return s;

@@ -178,6 +178,10 @@ mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_re
                                 base_diags* diags);
 void mdl_free(mdl_model* m);
 
+/* adds outputs for every body's origin (<b>_x/_y/_z), mass center (<b>_cm_x/...) and axes
+ * (<b>_R11 ... <b>_R33: N's axis i . b's axis k), for scripts/view.py (src/model/pose.c) */
+base_code mdl_add_pose_outputs(mdl_model* m, base_diags* d);
+
 /* evaluates a scalar AST that uses numbers and parameters only (NAN if it uses anything else) */
 double mdl_eval_const(const mdl_model* m, const mdl_ast* e);
 
