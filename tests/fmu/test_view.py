@@ -60,3 +60,22 @@ def test_bodies_are_drawn_and_move(page, tmp_path):
     ca = ndimage.center_of_mass(np.all(np.abs(a - ORANGE) < 40, axis=2))
     cb = ndimage.center_of_mass(np.all(np.abs(b - ORANGE) < 40, axis=2))
     assert np.hypot(ca[0] - cb[0], ca[1] - cb[1]) > 5  # the mass centers moved
+
+
+def test_pose_outputs_of_the_pendulum(kanefmu, repo_root, tmp_path):
+    """--pose-outputs: the arm (rotating about N.y by q, mass center at -L along its z) has
+    origin 0, mass center (-L sin q, 0, -L cos q) and axes Ry(q)."""
+    from ref import generated
+
+    out = tmp_path / "eqs"
+    r = subprocess.run([str(kanefmu), "eqs", str(repo_root / "models/pendulum/pendulum.xml"), "-o", str(out),
+                        "--pose-outputs"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    g = generated.Compiled(generated.compile_model(out / "model.c"))
+    q, L = 0.7, 0.5
+    y = dict(zip(g.output_names, g.outputs(0.0, np.array([q, 0.0]))))
+    assert [y[f"arm_{a}"] for a in "xyz"] == [0.0, 0.0, 0.0]
+    assert np.allclose([y[f"arm_cm_{a}"] for a in "xyz"], [-L * np.sin(q), 0, -L * np.cos(q)], atol=1e-15)
+    R = np.array([[y[f"arm_R{i}{k}"] for k in (1, 2, 3)] for i in (1, 2, 3)])
+    Ry = np.array([[np.cos(q), 0, np.sin(q)], [0, 1, 0], [-np.sin(q), 0, np.cos(q)]])
+    assert np.allclose(R, Ry, atol=1e-15)

@@ -204,3 +204,17 @@ def test_other_angles_leave_the_equations_unchanged(kanefmu, tmp_path):
     c_default, _ = ops(kanefmu, tmp_path / "a", text)
     c_off, _ = ops(kanefmu, tmp_path / "b", text, "--snap", "0")
     assert c_default == c_off
+
+
+def test_the_converted_model_reads_back_to_the_same_code(kanefmu, tmp_path):
+    """eqs of a URDF file writes the model it became (model.xml); that model gives the same code."""
+    text = ARM.format(r1="0.5 0 0", r2="0 -1.2 0", r3="1.5708 0 0.3", r4="0 0 1.57")
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(text)
+    eqs(kanefmu, urdf, tmp_path / "a", "-q")
+    xml = tmp_path / "r.xml"
+    xml.write_text((tmp_path / "a" / "model.xml").read_text())
+    eqs(kanefmu, xml, tmp_path / "b", "-q")
+    strip = lambda p: [l for l in p.read_text().splitlines() if "r.urdf" not in l and "r.xml" not in l  # noqa: E731
+                       and "guid" not in l.lower()]
+    assert strip(tmp_path / "a" / "model.c") == strip(tmp_path / "b" / "model.c")
