@@ -40,6 +40,8 @@ static void usage(FILE* f) {
 static const char common_help[] =
     "  -v                    print each stage (derive, generate, compile, zip) and its time\n"
     "  -q                    no warnings (errors are still printed)\n"
+    "  --pose-outputs        every body's origin, mass center and axes as outputs\n"
+    "                        (for scripts/view.py)\n"
     "  -h, --help            this help\n"
     "URDF files (docs/urdf.md):\n"
     "  --floating-base       the root link moves freely (6 DOF); default: fixed to N\n"
@@ -96,7 +98,7 @@ static int write_atomic(const char* path, const char* text, size_t n, base_diags
 typedef struct {
   const char* model_path;
   const char* out;
-  int verbose, quiet;
+  int verbose, quiet, pose_outputs;
   mdl_urdf_options urdf;
   const char* pose[64];
 } args;
@@ -128,7 +130,7 @@ static void on_build_progress(void* ctx, const char* what, double ms) {
   (void)ctx;
   if (ms >= 0)
     stage(what, ms);
-  else if (g_args && (g_args->verbose || !strcmp(what, "slow")))
+  else if (g_args && (g_args->verbose || (!strcmp(what, "slow") && !g_args->quiet)))
     fprintf(stderr, "kanefmu: %s\n",
             !strcmp(what, "slow") ? "still compiling the generated C (large models take minutes)"
                                   : what);
@@ -161,6 +163,8 @@ static int parse_args(const char* cmd, int argc, char** argv, args* a) {
       a->verbose = 1;
     } else if (!strcmp(o, "-q")) {
       a->quiet = 1;
+    } else if (!strcmp(o, "--pose-outputs")) {
+      a->pose_outputs = 1;
     } else if (!strcmp(o, "--floating-base")) {
       a->urdf.floating_base = 1;
     } else if (!strcmp(o, "-o") || !strcmp(o, "--gravity") || !strcmp(o, "--snap") ||
@@ -217,6 +221,7 @@ static mb_system* formulate(const args* a, mdl_model** model, base_diags* d, bas
   mdl_read_options ro = {&a->urdf, converted};
   *model = mdl_read_file_opts(a->model_path, &ro, d);
   if (!*model) return NULL;
+  if (a->pose_outputs && mdl_add_pose_outputs(*model, d) != BASE_OK) return NULL;
   mb_system* s = mb_formulate(*model, d);
   if (s) stage("derive", base_now_ms() - t0);
   return s;
@@ -349,7 +354,13 @@ static int cmd_build(const args* a) {
   emit_cgen_stats st;
   double t0 = base_now_ms();
   int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
-  if (!rc) rc = emit_modeldesc_write(&md, &d, &t, guid, NULL) != BASE_OK;
+  char** sources = NULL; /* <SourceFiles>: what sources/ rebuilds the binary from */
+  int nsources = rc ? -1 : fmu_source_files(&sources, &d, NULL);
+  if (nsources < 0) rc = 1;
+  if (!rc)
+    rc = emit_modeldesc_write_sources(&md, &d, &t, guid, NULL, (const char* const*)sources,
+                                      nsources) != BASE_OK;
+  fmu_recipe_free(sources, nsources > 0 ? nsources : 0);
   if (!rc) {
     mb_listing(&listing, s);
     emit_docs_write(&doc, &t, listing.data);
