@@ -5,12 +5,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "emit/cgen.h"
 #include "emit/docs.h"
 #include "emit/modeldesc.h"
 #include "fmu/build.h"
+#include "fmu/zip.h"
 #include "mb/mb.h"
 #include "model/model.h"
 
@@ -19,7 +21,9 @@ static void usage(FILE* f) {
           "usage: kanefmu <command> MODEL [options]\n"
           "\n"
           "commands:\n"
-          "  build MODEL -o NAME.fmu   an FMI 2.0 FMU (Model Exchange and Co-Simulation)\n"
+          "  build MODEL -o NAME.fmu   an FMI 2.0 FMU (Model Exchange and Co-Simulation);\n"
+          "        [--chart | --chart=PNG]  with a work-precision chart in its documentation\n"
+          "                            (made for the model's experiment, or one from kanefmu chart)\n"
           "  eqs MODEL [-o DIR]        the generated C (DIR/model.c) and a listing of the\n"
           "                            equations (DIR/equations.txt); DIR defaults to .\n"
           "  stats MODEL               one line of JSON: sizes, operation counts, timing\n"
@@ -65,6 +69,8 @@ static int fail(base_diags* d) {
 typedef struct {
   const char* model_path;
   const char* out;
+  const char* chart; /* build --chart=PNG: embed this chart; --chart: make one (chart_run) */
+  int chart_run;
 } args;
 
 static int parse_args(int argc, char** argv, args* a) {
@@ -72,6 +78,9 @@ static int parse_args(int argc, char** argv, args* a) {
   for (int i = 2; i < argc; i++) {
     if (!strcmp(argv[i], "-o") && i + 1 < argc) {
       a->out = argv[++i];
+    } else if (!strcmp(argv[i], "--chart") || !strncmp(argv[i], "--chart=", 8)) {
+      a->chart_run = argv[i][7] == 0;
+      a->chart = a->chart_run ? NULL : argv[i] + 8;
     } else if (argv[i][0] == '-') {
       fprintf(stderr, "kanefmu: error: unknown option '%s'\n", argv[i]);
       return 1;
@@ -176,47 +185,6 @@ static int cmd_eqs(const args* a) {
   return 0;
 }
 
-static int cmd_build(const args* a) {
-  base_diags d = {0};
-  if (!a->out) {
-    fprintf(stderr, "kanefmu: error: build needs -o NAME.fmu\n");
-    return 1;
-  }
-  mdl_model* m;
-  mb_system* s = formulate(a->model_path, &m, &d);
-  if (!s) return fail_model(&d, m);
-  base_arena arena;
-  base_arena_init(&arena);
-  emit_vartable t;
-  emit_vartable_for_model(&t, &arena, s, KANEFMU_VERSION);
-  base_buf code = {0}, md = {0}, doc = {0}, listing = {0};
-  char guid[39];
-  emit_cgen_stats st;
-  int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
-  if (!rc) rc = emit_modeldesc_write(&md, &d, &t, guid, NULL) != BASE_OK;
-  if (!rc) {
-    mb_listing(&listing, s);
-    emit_docs_write(&doc, &t, listing.data);
-    fmu_input in;
-    memset(&in, 0, sizeof in);
-    in.model_identifier = t.model_identifier;
-    in.model_c = code.data;
-    in.model_description = md.data;
-    in.documentation = doc.data;
-    rc = fmu_build(a->out, &d, &in) != BASE_OK;
-  }
-  base_buf_free(&code);
-  base_buf_free(&md);
-  base_buf_free(&doc);
-  base_buf_free(&listing);
-  base_arena_free(&arena);
-  mb_free(s);
-  if (rc) return fail_model(&d, m);
-  print_warnings(&d);
-  mdl_free(m);
-  return 0;
-}
-
 /* `kanefmu chart` and `kanefmu simplify` are Python drivers (tools/kftool.py), found beside the
  * command like its templates: $KANEFMU_TOOLS, else <exe>/../share/kanefmu/tools (installed, and
  * the same layout in the build tree). Run with $KANEFMU_PYTHON (default python3); KANEFMU_EXE
@@ -251,6 +219,112 @@ static int run_python_tool(int argc, char** argv) {
   fprintf(stderr, "kanefmu: error: cannot run %s: %s (set KANEFMU_PYTHON)\n", py, strerror(errno));
   free(av);
   return 1;
+}
+
+/* build --chart: the chart PNG (made now by `kanefmu chart` for the model's experiment, or the
+ * one given) and its caption (the summary `kanefmu chart` writes beside the PNG, if there) */
+static int chart_for_docs(const args* a, unsigned char** png, size_t* len, char** caption,
+                          base_diags* d) {
+  char dir[] = "/tmp/kanefmu-chart-XXXXXX";
+  char png_path[64], csv_path[64], txt_path[4200];
+  const char* path = a->chart;
+  if (a->chart_run) {
+    if (!mkdtemp(dir)) {
+      base_error(d, BASE_ERR_IO, (base_loc){dir, 0, 0}, "cannot create: %s", strerror(errno));
+      return 1;
+    }
+    snprintf(png_path, sizeof png_path, "%s/chart.png", dir);
+    snprintf(csv_path, sizeof csv_path, "%s/chart.csv", dir);
+    char* av[] = {"kanefmu", "chart", (char*)a->model_path, "--png", png_path, "--csv", csv_path,
+                  NULL};
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) _exit(run_python_tool(7, av) ? 127 : 0);
+    int status = 0;
+    if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status)) {
+      base_error(d, BASE_ERR_IO, (base_loc){a->model_path, 0, 0},
+                 "kanefmu chart failed, so the FMU is not built (make a chart with `kanefmu chart` "
+                 "and give it with --chart=PNG)");
+      unlink(png_path);
+      unlink(csv_path);
+      snprintf(txt_path, sizeof txt_path, "%s/chart.txt", dir);
+      unlink(txt_path);
+      rmdir(dir);
+      return 1;
+    }
+    path = png_path;
+  }
+  *png = (unsigned char*)fmu_read_file(d, path, len);
+  int rc = !*png;
+  if (!rc && (*len < 8 || memcmp(*png, "\x89PNG\r\n\x1a\n", 8) != 0)) {
+    base_error(d, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "not a PNG file");
+    rc = 1;
+  }
+  size_t n = strlen(path);
+  snprintf(txt_path, sizeof txt_path, "%.*s.txt", (int)(n > 4 ? n - 4 : n), path);
+  if (!rc && access(txt_path, R_OK) == 0) *caption = fmu_read_file(d, txt_path, NULL);
+  if (a->chart_run) {
+    unlink(png_path);
+    unlink(txt_path);
+    unlink(csv_path);
+    rmdir(dir);
+  }
+  return rc;
+}
+
+static int cmd_build(const args* a) {
+  base_diags d = {0};
+  if (!a->out) {
+    fprintf(stderr, "kanefmu: error: build needs -o NAME.fmu\n");
+    return 1;
+  }
+  mdl_model* m;
+  mb_system* s = formulate(a->model_path, &m, &d);
+  if (!s) return fail_model(&d, m);
+  base_arena arena;
+  base_arena_init(&arena);
+  emit_vartable t;
+  emit_vartable_for_model(&t, &arena, s, KANEFMU_VERSION);
+  base_buf code = {0}, md = {0}, doc = {0}, listing = {0};
+  char guid[39];
+  emit_cgen_stats st;
+  int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
+  if (!rc) rc = emit_modeldesc_write(&md, &d, &t, guid, NULL) != BASE_OK;
+  unsigned char* png = NULL;
+  char* caption = NULL;
+  size_t png_len = 0;
+  if (!rc && (a->chart || a->chart_run)) rc = chart_for_docs(a, &png, &png_len, &caption, &d);
+  if (!rc) {
+    mb_listing(&listing, s);
+    emit_docs_info info;
+    memset(&info, 0, sizeof info);
+    info.equations = listing.data;
+    info.stats = &st;
+    info.system = s;
+    info.chart_png = png;
+    info.chart_png_len = png_len;
+    info.chart_caption = caption;
+    emit_docs_write_info(&doc, &t, &info);
+    fmu_input in;
+    memset(&in, 0, sizeof in);
+    in.model_identifier = t.model_identifier;
+    in.model_c = code.data;
+    in.model_description = md.data;
+    in.documentation = doc.data;
+    rc = fmu_build(a->out, &d, &in) != BASE_OK;
+  }
+  base_buf_free(&code);
+  base_buf_free(&md);
+  base_buf_free(&doc);
+  base_buf_free(&listing);
+  free(png);
+  free(caption);
+  base_arena_free(&arena);
+  mb_free(s);
+  if (rc) return fail_model(&d, m);
+  print_warnings(&d);
+  mdl_free(m);
+  return 0;
 }
 
 int main(int argc, char** argv) {

@@ -149,14 +149,14 @@ static sym_expr* seed_of(void* ud, sym_ctx* ctx, sym_expr* sym) {
  * Jacobian element, the code stays proportional to the model's own. */
 static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname, int ne,
                                  sym_expr* const* es, const char* jx, const char* ju,
-                                 const seeds* sd, int ni, names* nm) {
+                                 const seeds* sd, int ni, names* nm, sym_opcount* count) {
   sym_expr** d = malloc((size_t)(ne + 1) * sizeof *d);
   sym_jvp(ctx, ne, es, seed_of, (void*)sd, d);
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
   base_buf_printf(out, "KF_RARELY_RUN static void %s(%s, const double* s, double* ds) {\n", fname,
                   args);
   base_buf_puts(out, "  (void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;\n  (void)ds;\n");
-  print_tape(out, ctx, ne, d, "ds[%d]", 0, nm, NULL);
+  print_tape(out, ctx, ne, d, "ds[%d]", 0, nm, count);
   base_buf_puts(out, "}\n\n");
   int nv = sd->nx + ni;
   base_buf_printf(out,
@@ -289,11 +289,13 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_printf(out, "void kf_event_indicators(%s, double* z) {\n", args);
   unused(out, voids);
   base_buf_puts(out, "  (void)z;\n");
-  print_tape(out, ctx, st.nz, w.conds, "z[%d]", 0, &nm, NULL);
+  print_tape(out, ctx, st.nz, w.conds, "z[%d]", 0, &nm, &st.events);
   base_buf_puts(out, "}\n\n");
 
-  tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, "dfdx", "dfdin", &sd, ni, &nm);
-  tangent_and_jacobian(out, ctx, "tangent_outputs", ny, s->outputs, "dydx", "dydin", &sd, ni, &nm);
+  tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, "dfdx", "dfdin", &sd, ni, &nm,
+                       &st.tangent_derivatives);
+  tangent_and_jacobian(out, ctx, "tangent_outputs", ny, s->outputs, "dydx", "dydin", &sd, ni, &nm,
+                       &st.tangent_outputs);
 
   /* ModelStructure: the states, inputs and parameters each unknown reaches in the DAG */
   int nhit = nx > np ? nx : np;

@@ -18,6 +18,9 @@ typedef struct {
   sym_opcount derivatives; /* kf_derivatives: kinematics, dynamics and the solve (Table 11) */
   sym_opcount outputs;
   sym_opcount constants;
+  sym_opcount events;              /* kf_event_indicators */
+  sym_opcount tangent_derivatives; /* one column of kf_jac_derivatives */
+  sym_opcount tangent_outputs;     /* one column of kf_jac_outputs */
   int nc, nz;
 } emit_cgen_stats;
 

@@ -105,3 +105,33 @@ def test_bad_scenes_are_refused_without_output(kanefmu, repo_root, tmp_path, arg
     assert r.returncode == 1
     assert "kanefmu chart: error:" in r.stderr and message in r.stderr, r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_build_chart_makes_and_embeds_one(kanefmu, repo_root, tmp_path):
+    import base64
+    import zipfile
+    from lxml import html
+    env = dict(os.environ, KANEFMU_PYTHON=sys.executable)
+    out = tmp_path / "p.fmu"
+    r = subprocess.run([str(kanefmu), "build", str(repo_root / PENDULUM), "-o", str(out),
+                        "--chart"], capture_output=True, text=True, env=env, timeout=240)
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(out) as z:
+        page = html.fromstring(z.read("documentation/index.html"))
+    src = page.get_element_by_id("chart").get("src")
+    assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    caption = page.get_element_by_id("chart-caption").text_content()
+    assert "recommended for error <= 0.001" in caption and "t = 0..10 s" in caption
+    assert list(tmp_path.iterdir()) == [out]
+
+
+def test_build_chart_fails_whole_when_the_chart_fails(kanefmu, repo_root, tmp_path):
+    # the spacecraft's experiment has no inputs: nothing moves, there is nothing to chart
+    env = dict(os.environ, KANEFMU_PYTHON=sys.executable)
+    out = tmp_path / "s.fmu"
+    r = subprocess.run([str(kanefmu), "build", str(repo_root / "models/satellite/satellite.xml"),
+                        "-o", str(out), "--chart"], capture_output=True, text=True, env=env,
+                       timeout=240)
+    assert r.returncode != 0
+    assert "every output stays constant" in r.stderr and "FMU is not built" in r.stderr
+    assert not out.exists()

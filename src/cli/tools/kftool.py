@@ -436,11 +436,10 @@ def cmd_chart(args):
         rec = recommend(ok, args.target_error)
         summary = summary_text(rec, ok, args.target_error, ref_err, scene, outputs, scales)
         plot(png, rows, names[0], scene, args.target_error, rec, ref_err)
-        if args.summary:
-            Path(args.summary).write_text(summary + "\n")
+        Path(args.summary or png.with_suffix(".txt")).write_text(summary + "\n")
         elapsed = time.perf_counter() - t_start
         print(summary)
-        print(f"wrote {png} and {out_csv} ({elapsed:.1f} s)")
+        print(f"wrote {png}, {out_csv} and the summary ({elapsed:.1f} s)")
         best = min((r["error"] for r in ok), default=None)
         if best is not None and ref_err > 0.1 * best:
             print(f"warning: the reference's own error ({ref_err:.2g}) is above a tenth of the "
@@ -552,11 +551,12 @@ def main(argv=None):
     c.add_argument("--methods", default="bdf,adams", help="bdf, adams or both")
     c.add_argument("--target-error", type=float, default=1e-3,
                    help="error (relative to each output's amplitude) the recommendation must reach")
-    c.add_argument("--ref-rtol", type=float, default=1e-10,
+    c.add_argument("--ref-rtol", type=float, default=1e-11,
                    help="tolerance of the reference check; the reference itself uses 1/100 of it")
     c.add_argument("--png", help="chart file (default MODEL_chart.png)")
     c.add_argument("--csv", help="points file (default: the chart's name with .csv)")
-    c.add_argument("--summary", help="also write the printed summary to this file")
+    c.add_argument("--summary", help="write the printed summary here (default: the chart's name "
+                   "with .txt; kanefmu build --chart=PNG shows it under the chart)")
     c.add_argument("--reference-csv", help="write the reference's outputs (time, outputs) here")
     c.add_argument("--repeat", type=int, default=20, help="at most this many timed runs per point")
     c.add_argument("--min-cpu", type=float, default=0.05,
