@@ -118,6 +118,17 @@ static void print_warnings(base_diags* d) {
   base_diags_free(d);
 }
 
+/* the end of stats' JSON line: which bodies' masses Step 1 lumped into which (fixed bodies) */
+static void print_lumped(const mb_system* s) {
+  printf(", \"lumped\": {");
+  for (int i = 0, k = 0; i < s->nbodies; i++) {
+    if (s->bodies[i].fixed_into < 0) continue;
+    printf("%s\"%s\": \"%s\"", k++ ? ", " : "", s->bodies[i].name,
+           s->bodies[s->bodies[i].fixed_into].name);
+  }
+  printf("}}\n");
+}
+
 static int cmd_stats(const args* a) {
   base_diags d = {0};
   double t0 = base_now_ms();
@@ -129,9 +140,10 @@ static int cmd_stats(const args* a) {
   printf("{\"model\": \"%s\", \"bodies\": %d, \"dof\": %d, \"adds\": %ld, \"multiplies\": %ld, "
          "\"divides\": %ld, \"functions\": %ld, \"assignments\": %ld, "
          "\"muls_divs_funs\": %ld, \"mass_matrix_zeros\": %d, \"fill\": %d, "
-         "\"generation_ms\": %.3f}\n",
+         "\"generation_ms\": %.3f",
          m->name, m->nbodies, s->n, c.adds, c.muls, c.divs, c.funs, c.assigns,
          c.muls + c.divs + c.funs, s->nzeros, s->fill, ms);
+  print_lumped(s);
   mb_free(s);
   print_warnings(&d);
   mdl_free(m);

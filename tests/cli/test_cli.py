@@ -133,3 +133,12 @@ def test_a_direction_may_use_a_parallel_frame_defined_later(kanefmu, tmp_path):
     r = run(kanefmu, "stats", str(model))
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["dof"] == 1
+
+
+def test_stats_names_the_fixed_bodies_lumped_into_their_parents(kanefmu, repo_root):
+    # the paper's Table 2: the bus's composite mass is M_B + M_C (the clock is a fixed child of
+    # the bus) and the massless flexure E is fixed to it too; the camera and the boom are not
+    s = json.loads(run(kanefmu, "stats", str(repo_root / SAT)).stdout)
+    assert s["lumped"] == {"clock": "bus", "flex": "bus"}
+    p = json.loads(run(kanefmu, "stats", str(repo_root / "models/pendulum/pendulum.xml")).stdout)
+    assert p["lumped"] == {}

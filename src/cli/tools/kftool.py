@@ -566,15 +566,23 @@ def main(argv=None):
     s.add_argument("model")
     scene_options(s)
     s.add_argument("--threshold", type=float, default=0.05,
-                   help="largest |q| (rad or m) and |u|*duration a small variable may reach")
-    s.add_argument("--rtol", type=float, default=1e-9, help="tolerance of the comparison runs")
-    s.add_argument("-o", dest="out", help="write the small-variable model here")
+                   help="largest |q| (rad) a small angle may reach, or |u| * duration with "
+                        "--speeds (default 0.05)")
+    s.add_argument("--speeds", action="store_true", help="also propose angular speeds")
+    s.add_argument("--rtol", type=float, default=1e-10,
+                   help="tolerance of the runs that measure the error (default 1e-10)")
+    s.add_argument("--timing-rtol", type=float, default=1e-6,
+                   help="tolerance of the timed runs (default 1e-6)")
+    s.add_argument("-o", dest="out",
+                   help="write the small-variable model here (default MODEL_simplified.xml)")
+    s.add_argument("--json", help="also write the report as JSON here")
     s.add_argument("--keep", action="store_true", help="keep the working directory")
     args = ap.parse_args(argv)
     PROG = f"kanefmu {args.cmd}"
     try:
         if args.cmd == "chart":
             return cmd_chart(args)
+        sys.path.insert(0, str(HERE))
         from kf_simplify import cmd_simplify
         return cmd_simplify(args, sys.modules[__name__])
     except ToolError as e:
