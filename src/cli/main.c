@@ -6,12 +6,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "emit/cgen.h"
 #include "emit/docs.h"
 #include "emit/modeldesc.h"
 #include "fmu/build.h"
+#include "fmu/zip.h"
 #include "mb/mb.h"
 #include "model/model.h"
 
@@ -23,7 +25,9 @@ static void usage(FILE* f) {
           "usage: kanefmu <command> MODEL [options]\n"
           "\n"
           "commands:\n"
-          "  build MODEL -o NAME.fmu   an FMI 2.0 FMU (Model Exchange and Co-Simulation)\n"
+          "  build MODEL -o NAME.fmu   an FMI 2.0 FMU (Model Exchange and Co-Simulation);\n"
+          "        [--chart | --chart=PNG]  with a work-precision chart in its documentation\n"
+          "                            (made for the model's experiment, or one from kanefmu chart)\n"
           "  eqs MODEL [-o DIR]        the generated C (DIR/model.c) and a listing of the\n"
           "                            equations (DIR/equations.txt); DIR defaults to .\n"
           "  stats MODEL               one line of JSON: sizes, operation counts, timing\n"
@@ -55,7 +59,10 @@ static void command_help(const char* cmd) {
   if (!strcmp(cmd, "build"))
     printf("usage: kanefmu build MODEL -o NAME.fmu [options]\n\n"
            "Builds an FMI 2.0 FMU (Model Exchange and Co-Simulation) from MODEL.\n\n"
-           "  -o NAME.fmu           the FMU to write (required; never the model itself)\n");
+           "  -o NAME.fmu           the FMU to write (required; never the model itself)\n"
+           "  --chart               a work-precision chart of the model's experiment in\n"
+           "                        documentation/index.html (kanefmu chart, needs Python)\n"
+           "  --chart=PNG           that chart from a PNG made before with kanefmu chart\n");
   else if (!strcmp(cmd, "eqs"))
     printf("usage: kanefmu eqs MODEL [-o DIR] [options]\n\n"
            "Writes the generated C (DIR/model.c) and a listing of the equations\n"
@@ -101,6 +108,8 @@ typedef struct {
   int verbose, quiet, pose_outputs;
   mdl_urdf_options urdf;
   const char* pose[64];
+  const char* chart; /* build --chart=PNG: embed this chart; --chart: make one (chart_run) */
+  int chart_run;
 } args;
 
 static const args* g_args; /* the command's options, for printing (-v, -q) */
@@ -163,6 +172,10 @@ static int parse_args(const char* cmd, int argc, char** argv, args* a) {
       a->verbose = 1;
     } else if (!strcmp(o, "-q")) {
       a->quiet = 1;
+    } else if (!strcmp(o, "--chart") || !strncmp(o, "--chart=", 8)) {
+      if (strcmp(cmd, "build")) return usage_error("--chart is an option of build, not %s", cmd);
+      a->chart_run = o[7] == 0;
+      a->chart = a->chart_run ? NULL : o + 8;
     } else if (!strcmp(o, "--pose-outputs")) {
       a->pose_outputs = 1;
     } else if (!strcmp(o, "--floating-base")) {
@@ -235,6 +248,17 @@ static int fail_model(base_diags* d, mdl_model* m) {
 
 static void print_warnings(base_diags* d) { print_diags(d); }
 
+/* the end of stats' JSON line: which bodies' masses Step 1 lumped into which (fixed bodies) */
+static void print_lumped(const mb_system* s) {
+  printf(", \"lumped\": {");
+  for (int i = 0, k = 0; i < s->nbodies; i++) {
+    if (s->bodies[i].fixed_into < 0) continue;
+    printf("%s\"%s\": \"%s\"", k++ ? ", " : "", s->bodies[i].name,
+           s->bodies[s->bodies[i].fixed_into].name);
+  }
+  printf("}}\n");
+}
+
 static int cmd_stats(const args* a) {
   base_diags d = {0};
   double t0 = base_now_ms();
@@ -258,7 +282,8 @@ static int cmd_stats(const args* a) {
     else
       printf("\"%s\": null, ", mb_formulation_names[f]);
   }
-  printf("\"generation_ms\": %.3f}\n", ms);
+  printf("\"generation_ms\": %.3f", ms);
+  print_lumped(s);
   mb_free(s);
   print_warnings(&d);
   mdl_free(m);
@@ -334,58 +359,6 @@ static int cmd_eqs(const args* a) {
   return rc;
 }
 
-static int cmd_build(const args* a) {
-  base_diags d = {0};
-  if (!a->out) return usage_error("%s needs -o NAME.fmu", "build");
-  if (same_file(a->out, a->model_path)) {
-    base_error(&d, BASE_ERR_IO, (base_loc){a->out, 0, 0},
-               "the output would overwrite the model %s; choose another -o", a->model_path);
-    return fail(&d);
-  }
-  mdl_model* m;
-  mb_system* s = formulate(a, &m, &d, NULL);
-  if (!s) return fail_model(&d, m);
-  base_arena arena;
-  base_arena_init(&arena);
-  emit_vartable t;
-  emit_vartable_for_model(&t, &arena, s, KANEFMU_VERSION);
-  base_buf code = {0}, md = {0}, doc = {0}, listing = {0};
-  char guid[39];
-  emit_cgen_stats st;
-  double t0 = base_now_ms();
-  int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
-  char** sources = NULL; /* <SourceFiles>: what sources/ rebuilds the binary from */
-  int nsources = rc ? -1 : fmu_source_files(&sources, &d, NULL);
-  if (nsources < 0) rc = 1;
-  if (!rc)
-    rc = emit_modeldesc_write_sources(&md, &d, &t, guid, NULL, (const char* const*)sources,
-                                      nsources) != BASE_OK;
-  fmu_recipe_free(sources, nsources > 0 ? nsources : 0);
-  if (!rc) {
-    mb_listing(&listing, s);
-    emit_docs_write(&doc, &t, listing.data);
-    stage("generate", base_now_ms() - t0);
-    fmu_input in;
-    memset(&in, 0, sizeof in);
-    in.model_identifier = t.model_identifier;
-    in.model_c = code.data;
-    in.model_description = md.data;
-    in.documentation = doc.data;
-    in.progress = on_build_progress;
-    rc = fmu_build(a->out, &d, &in) != BASE_OK;
-  }
-  base_buf_free(&code);
-  base_buf_free(&md);
-  base_buf_free(&doc);
-  base_buf_free(&listing);
-  base_arena_free(&arena);
-  mb_free(s);
-  if (rc) return fail_model(&d, m);
-  print_warnings(&d);
-  mdl_free(m);
-  return 0;
-}
-
 /* `kanefmu chart` and `kanefmu simplify` are Python drivers (tools/kftool.py), found beside the
  * command like its templates: $KANEFMU_TOOLS, else <exe>/../share/kanefmu/tools (installed, and
  * the same layout in the build tree). Run with $KANEFMU_PYTHON (default python3); KANEFMU_EXE
@@ -420,6 +393,123 @@ static int run_python_tool(int argc, char** argv) {
   fprintf(stderr, "kanefmu: error: cannot run %s: %s (set KANEFMU_PYTHON)\n", py, strerror(errno));
   free(av);
   return 1;
+}
+
+/* build --chart: the chart PNG (made now by `kanefmu chart` for the model's experiment, or the
+ * one given) and its caption (the summary `kanefmu chart` writes beside the PNG, if there) */
+static int chart_for_docs(const args* a, unsigned char** png, size_t* len, char** caption,
+                          base_diags* d) {
+  char dir[] = "/tmp/kanefmu-chart-XXXXXX";
+  char png_path[64], csv_path[64], txt_path[4200];
+  const char* path = a->chart;
+  if (a->chart_run) {
+    if (!mkdtemp(dir)) {
+      base_error(d, BASE_ERR_IO, (base_loc){dir, 0, 0}, "cannot create: %s", strerror(errno));
+      return 1;
+    }
+    snprintf(png_path, sizeof png_path, "%s/chart.png", dir);
+    snprintf(csv_path, sizeof csv_path, "%s/chart.csv", dir);
+    char* av[] = {"kanefmu", "chart", (char*)a->model_path, "--png", png_path, "--csv", csv_path,
+                  NULL};
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) _exit(run_python_tool(7, av) ? 127 : 0);
+    int status = 0;
+    if (pid < 0 || waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status)) {
+      base_error(d, BASE_ERR_IO, (base_loc){a->model_path, 0, 0},
+                 "kanefmu chart failed, so the FMU is not built (make a chart with `kanefmu chart` "
+                 "and give it with --chart=PNG)");
+      unlink(png_path);
+      unlink(csv_path);
+      snprintf(txt_path, sizeof txt_path, "%s/chart.txt", dir);
+      unlink(txt_path);
+      rmdir(dir);
+      return 1;
+    }
+    path = png_path;
+  }
+  *png = (unsigned char*)fmu_read_file(d, path, len);
+  int rc = !*png;
+  if (!rc && (*len < 8 || memcmp(*png, "\x89PNG\r\n\x1a\n", 8) != 0)) {
+    base_error(d, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "not a PNG file");
+    rc = 1;
+  }
+  size_t n = strlen(path);
+  snprintf(txt_path, sizeof txt_path, "%.*s.txt", (int)(n > 4 ? n - 4 : n), path);
+  if (!rc && access(txt_path, R_OK) == 0) *caption = fmu_read_file(d, txt_path, NULL);
+  if (a->chart_run) {
+    unlink(png_path);
+    unlink(txt_path);
+    unlink(csv_path);
+    rmdir(dir);
+  }
+  return rc;
+}
+
+static int cmd_build(const args* a) {
+  base_diags d = {0};
+  if (!a->out) return usage_error("%s needs -o NAME.fmu", "build");
+  if (same_file(a->out, a->model_path)) {
+    base_error(&d, BASE_ERR_IO, (base_loc){a->out, 0, 0},
+               "the output would overwrite the model %s; choose another -o", a->model_path);
+    return fail(&d);
+  }
+  mdl_model* m;
+  mb_system* s = formulate(a, &m, &d, NULL);
+  if (!s) return fail_model(&d, m);
+  base_arena arena;
+  base_arena_init(&arena);
+  emit_vartable t;
+  emit_vartable_for_model(&t, &arena, s, KANEFMU_VERSION);
+  base_buf code = {0}, md = {0}, doc = {0}, listing = {0};
+  char guid[39];
+  emit_cgen_stats st;
+  double t0 = base_now_ms();
+  int rc = emit_model_c(&code, &d, s, &t, guid, &st) != BASE_OK;
+  char** sources = NULL; /* <SourceFiles>: what sources/ rebuilds the binary from */
+  int nsources = rc ? -1 : fmu_source_files(&sources, &d, NULL);
+  if (nsources < 0) rc = 1;
+  if (!rc)
+    rc = emit_modeldesc_write_sources(&md, &d, &t, guid, NULL, (const char* const*)sources,
+                                      nsources) != BASE_OK;
+  fmu_recipe_free(sources, nsources > 0 ? nsources : 0);
+  unsigned char* png = NULL;
+  char* caption = NULL;
+  size_t png_len = 0;
+  if (!rc && (a->chart || a->chart_run)) rc = chart_for_docs(a, &png, &png_len, &caption, &d);
+  if (!rc) {
+    mb_listing(&listing, s);
+    emit_docs_info info;
+    memset(&info, 0, sizeof info);
+    info.equations = listing.data;
+    info.stats = &st;
+    info.system = s;
+    info.chart_png = png;
+    info.chart_png_len = png_len;
+    info.chart_caption = caption;
+    emit_docs_write_info(&doc, &t, &info);
+    stage("generate", base_now_ms() - t0);
+    fmu_input in;
+    memset(&in, 0, sizeof in);
+    in.model_identifier = t.model_identifier;
+    in.model_c = code.data;
+    in.model_description = md.data;
+    in.documentation = doc.data;
+    in.progress = on_build_progress;
+    rc = fmu_build(a->out, &d, &in) != BASE_OK;
+  }
+  base_buf_free(&code);
+  base_buf_free(&md);
+  base_buf_free(&doc);
+  base_buf_free(&listing);
+  free(png);
+  free(caption);
+  base_arena_free(&arena);
+  mb_free(s);
+  if (rc) return fail_model(&d, m);
+  print_warnings(&d);
+  mdl_free(m);
+  return 0;
 }
 
 int main(int argc, char** argv) {

@@ -1,7 +1,7 @@
 /* sym/vec: vectors and dyadics over a frame tree, direction cosines through the tree */
 #include "sym/vec.h"
 
-#include "sym/expr_internal.h"
+#include "sym/internal.h"
 
 #include <limits.h>
 #include <stdio.h>
