@@ -115,6 +115,19 @@ typedef struct kf_inst {
   double last_ok_time;      /* fmi2LastSuccessfulTime */
   fmi2Status last_step_status;
   int have_step;            /* fmi2DoStep was called since the last (re)start */
+  /* ARKODE (ARKStep), the one-step Runge-Kutta solver for steps with new inputs (kf_rt_cs.c) */
+  void* ark;          /* ARKStep memory, made on demand */
+  int ark_implicit;   /* it was made as DIRK (else explicit RK) */
+  double ark_rtol;    /* with this tolerance */
+  N_Vector ark_y;     /* wraps x, as yv does */
+  N_Vector ark_abstol;
+  SUNMatrix ark_jac;
+  SUNLinearSolver ark_ls;
+  double ark_h;       /* its last step size, the next step's first one (0: estimate) */
+  int ark_stiff;      /* solver auto: the explicit method was found too slow (stiff model) */
+  int new_inputs;     /* an input was set to a new value since the last fmi2DoStep */
+  int cv_stale;       /* the Runge-Kutta solver stepped since CVODE did: CVODE must restart */
+  long n_rk_steps;    /* communication steps the Runge-Kutta solver took, for tests */
   long n_reinit;            /* counters, for the logAll trace and tests */
   long n_events;
 } kf_inst;

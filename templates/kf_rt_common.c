@@ -195,6 +195,8 @@ void kfrt_set_start_values(kf_inst* m) {
   m->last_ok_time = 0.0;
   m->last_step_status = fmi2OK;
   m->have_step = 0;
+  m->new_inputs = 0;
+  m->ark_stiff = 0;
 }
 
 /* ---- instance life cycle --------------------------------------------------------------- */
@@ -507,6 +509,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
      * inputs alone its first Jacobian may be the last one (kf_rt_cs.c) */
     if (!m->cv_reinit) m->cv_inputs_only = 1;
     if (v < (unsigned)kf_vr_in || v >= (unsigned)kf_vr_y) m->cv_inputs_only = 0;
+    else m->new_inputs = 1;
     m->cv_reinit = 1;
   }
   return fmi2OK;
@@ -547,9 +550,11 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                  KF_SOLVER_NAME, kfrt_state_name(m->state));
       return fmi2Error;
     }
-    if (value[i] != KF_SOLVER_BDF && value[i] != KF_SOLVER_ADAMS) {
-      kfrt_error(m, "%s: %s = %d is not %d (BDF) or %d (Adams)", fn, KF_SOLVER_NAME, value[i],
-                 KF_SOLVER_BDF, KF_SOLVER_ADAMS);
+    if (value[i] < KF_SOLVER_BDF || value[i] > KF_SOLVER_DIRK) {
+      kfrt_error(m, "%s: %s = %d is not one of %d (BDF), %d (Adams), %d (automatic), "
+                 "%d (explicit Runge-Kutta), %d (implicit Runge-Kutta)", fn, KF_SOLVER_NAME,
+                 value[i], KF_SOLVER_BDF, KF_SOLVER_ADAMS, KF_SOLVER_AUTO, KF_SOLVER_ERK,
+                 KF_SOLVER_DIRK);
       return fmi2Error;
     }
   }

@@ -13,6 +13,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <arkode/arkode_arkstep.h>
+#include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_dense.h>
@@ -121,6 +123,8 @@ int kfrt_cs_create(kf_inst* m) {
   return 1;
 }
 
+static void ark_forget(kf_inst* m);
+
 void kfrt_cs_forget(kf_inst* m) {
   if (m->cvode) CVodeFree(&m->cvode);
   m->cvode = NULL;
@@ -136,6 +140,7 @@ void kfrt_cs_forget(kf_inst* m) {
   m->yv = NULL;
   kfrt_free(m, m->roots);
   m->roots = NULL;
+  ark_forget(m);
   m->cv_reinit = 1;
   m->cv_inputs_only = 0;
   m->cv_maxstep_dirty = 1;
@@ -158,6 +163,14 @@ void kfrt_cs_destroy(kf_inst* m) {
     }                                                                     \
   } while (0)
 
+/* absolute tolerances: rtol times each state's nominal (1 where the nominal is 0) */
+static void fill_abstol(const kf_inst* m, double* atol) {
+  for (int i = 0; i < kf_nx; i++) {
+    double nom = fabs(kf_x_nominal[i]);
+    atol[i] = m->rtol * (nom > 0.0 ? nom : 1.0);
+  }
+}
+
 /* CVODE for the instance's current solver, tolerance, time and states */
 static int cv_create(kf_inst* m) {
   m->jac_cached = 0;
@@ -166,18 +179,15 @@ static int cv_create(kf_inst* m) {
   SUNContext ctx = m->sunctx;
   m->yv = N_VMake_Serial(nx, m->x, ctx);
   m->abstol = N_VNew_Serial(nx, ctx);
-  if (kf_nz > 0) m->roots = (int*)kfrt_alloc(m, (size_t)kf_nz, sizeof(int));
+  if (kf_nz > 0 && !m->roots) m->roots = (int*)kfrt_alloc(m, (size_t)kf_nz, sizeof(int));
   if (!m->yv || !m->abstol || (kf_nz > 0 && !m->roots)) {
     kfrt_error(m, "fmi2DoStep: out of memory for CVODE's vectors");
     return 0;
   }
-  double* atol = NV_DATA_S(m->abstol);
-  for (int i = 0; i < nx; i++) {
-    double nom = fabs(kf_x_nominal[i]);
-    atol[i] = m->rtol * (nom > 0.0 ? nom : 1.0);
-  }
+  fill_abstol(m, NV_DATA_S(m->abstol));
   const int adams = m->solver == KF_SOLVER_ADAMS;
   m->cvode = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx);
+  m->cv_solver = m->solver;
   if (!m->cvode) {
     kfrt_error(m, "fmi2DoStep: CVodeCreate failed");
     return 0;
@@ -210,7 +220,6 @@ static int cv_create(kf_inst* m) {
     CV_TRY(m, CVodeSetLinearSolver(m->cvode, m->ls, m->jac));
     CV_TRY(m, CVodeSetJacFn(m->cvode, cv_jac));
   }
-  m->cv_solver = m->solver;
   m->cv_rtol = m->rtol;
   m->cv_maxstep_dirty = 1;
   m->cv_reinit = 0;
@@ -220,6 +229,12 @@ static int cv_create(kf_inst* m) {
 /* CVODE ready to integrate on from (t, x): made, or restarted when its history is stale */
 static int cv_ready(kf_inst* m) {
   if (m->cvode && (m->cv_solver != m->solver || m->cv_rtol != m->rtol)) kfrt_cs_forget(m);
+  if (m->cv_stale) {
+    /* the Runge-Kutta solver took the steps since CVODE's last one */
+    m->cv_reinit = 1;
+    m->cv_inputs_only = 0;
+    m->cv_stale = 0;
+  }
   if (!m->cvode) {
     if (!cv_create(m)) {
       kfrt_cs_forget(m);
@@ -330,6 +345,271 @@ static int cv_stop_time(kf_inst* m, double tend) {
   return 1;
 }
 
+/* ---- ARKODE: one-step Runge-Kutta for steps that start with new inputs ------------------
+ *
+ * A multistep method (CVODE) restarted at every communication point starts again at order 1:
+ * with an input that changes at every step, every step is one or two backward Euler steps,
+ * each within the tolerance locally, and the error of the run is first order in the step,
+ * whatever the tolerance (measured on the satellite: the same error for rtol 1e-3 .. 1e-8).
+ * A Runge-Kutta method has no history to lose: restarted at each communication point with
+ * the new input held over the step, it keeps its full order and its error estimate is that of
+ * the step it takes. Explicit (ERKStep) for non-stiff models, of an order that grows as the
+ * tolerance tightens (kf_erk_order); implicit (ARKStep's DIRK with Newton and the model's
+ * Jacobian) for stiff ones. Each step lands exactly on its end (stop time); the next starts
+ * there, reset (the explicit one with the last step size). */
+
+/* solver auto: an explicit step that needs more internal steps than this is taken as a stiff
+ * model (its step bounded by stability, not accuracy); the implicit method takes the steps
+ * with new inputs from then on */
+#define KF_ERK_STIFF_STEPS 64
+
+/* the order of the explicit method: a low order is cheapest while the tolerance is loose (at
+ * rtol 1e-6 the satellite's 1 ms steps are 1e-10 accurate with order 2), a higher one keeps
+ * the steps long as it tightens */
+static int kf_erk_order(double rtol) { return rtol >= 1e-7 ? 2 : rtol >= 1e-10 ? 3 : 4; }
+
+/* ERKStep and ARKStep share these calls, with the same signatures */
+typedef struct {
+  int (*reset)(void*, realtype, N_Vector);
+  int (*set_init_step)(void*, realtype);
+  int (*set_stop_time)(void*, realtype);
+  int (*set_max_step)(void*, realtype);
+  int (*evolve)(void*, realtype, N_Vector, realtype*, int);
+  int (*num_steps)(void*, long*);
+  int (*current_time)(void*, realtype*);
+  int (*current_step)(void*, realtype*);
+  int (*root_info)(void*, int*);
+  char* (*flag_name)(long);
+  void (*free_mem)(void**);
+} rk_api;
+
+static const rk_api erk_api = {ERKStepReset,         ERKStepSetInitStep,    ERKStepSetStopTime,
+                               ERKStepSetMaxStep,    ERKStepEvolve,         ERKStepGetNumSteps,
+                               ERKStepGetCurrentTime, ERKStepGetCurrentStep, ERKStepGetRootInfo,
+                               ERKStepGetReturnFlagName, ERKStepFree};
+static const rk_api dirk_api = {ARKStepReset,         ARKStepSetInitStep,    ARKStepSetStopTime,
+                                ARKStepSetMaxStep,    ARKStepEvolve,         ARKStepGetNumSteps,
+                                ARKStepGetCurrentTime, ARKStepGetCurrentStep, ARKStepGetRootInfo,
+                                ARKStepGetReturnFlagName, ARKStepFree};
+
+static const rk_api* rk(const kf_inst* m) { return m->ark_implicit ? &dirk_api : &erk_api; }
+
+static int ark_rhs(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  return cv_rhs(t, y, ydot, user_data);
+}
+
+static int ark_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* user_data,
+                   N_Vector tmp1, N_Vector tmp2, N_Vector tmp3) {
+  return cv_jac(t, y, fy, J, user_data, tmp1, tmp2, tmp3);
+}
+
+#define ARK_TRY(m, call)                                                  \
+  do {                                                                    \
+    int flag_ = (call);                                                   \
+    if (flag_ < 0) {                                                      \
+      char* name_ = rk(m)->flag_name(flag_);                              \
+      kfrt_error((m), "fmi2DoStep: %s failed: %s", #call, name_ ? name_ : "?"); \
+      free(name_);                                                        \
+      return 0;                                                           \
+    }                                                                     \
+  } while (0)
+
+static void ark_forget(kf_inst* m) {
+  if (m->ark) rk(m)->free_mem(&m->ark);
+  m->ark = NULL;
+  if (m->ark_ls) SUNLinSolFree(m->ark_ls);
+  m->ark_ls = NULL;
+  if (m->ark_jac) SUNMatDestroy(m->ark_jac);
+  m->ark_jac = NULL;
+  if (m->ark_abstol) N_VDestroy(m->ark_abstol);
+  m->ark_abstol = NULL;
+  if (m->ark_y) N_VDestroy(m->ark_y);
+  m->ark_y = NULL;
+  m->ark_h = 0.0;
+}
+
+static int ark_create(kf_inst* m, int implicit) {
+  const int nx = kf_nx;
+  SUNContext ctx = m->sunctx;
+  m->ark_implicit = implicit;
+  m->ark_y = N_VMake_Serial(nx, m->x, ctx);
+  m->ark_abstol = N_VNew_Serial(nx, ctx);
+  if (kf_nz > 0 && !m->roots) m->roots = (int*)kfrt_alloc(m, (size_t)kf_nz, sizeof(int));
+  if (!m->ark_y || !m->ark_abstol || (kf_nz > 0 && !m->roots)) {
+    kfrt_error(m, "fmi2DoStep: out of memory for ARKODE's vectors");
+    return 0;
+  }
+  fill_abstol(m, NV_DATA_S(m->ark_abstol));
+  if (!implicit) {
+    m->ark = ERKStepCreate(ark_rhs, m->t, m->ark_y, ctx);
+    if (!m->ark) {
+      kfrt_error(m, "fmi2DoStep: ERKStepCreate failed");
+      return 0;
+    }
+    ARK_TRY(m, ERKStepSetErrHandlerFn(m->ark, cv_errors, m));
+    ARK_TRY(m, ERKStepSetUserData(m->ark, m));
+    ARK_TRY(m, ERKStepSVtolerances(m->ark, m->rtol, m->ark_abstol));
+    ARK_TRY(m, ERKStepSetMaxNumSteps(m->ark, KF_CV_MXSTEP));
+    ARK_TRY(m, ERKStepSetOrder(m->ark, kf_erk_order(m->rtol)));
+    if (kf_nz > 0) {
+      ARK_TRY(m, ERKStepRootInit(m->ark, kf_nz, cv_root));
+      ARK_TRY(m, ERKStepSetNoInactiveRootWarn(m->ark));
+    }
+  } else {
+    m->ark = ARKStepCreate(NULL, ark_rhs, m->t, m->ark_y, ctx);
+    if (!m->ark) {
+      kfrt_error(m, "fmi2DoStep: ARKStepCreate failed");
+      return 0;
+    }
+    ARK_TRY(m, ARKStepSetErrHandlerFn(m->ark, cv_errors, m));
+    ARK_TRY(m, ARKStepSetUserData(m->ark, m));
+    ARK_TRY(m, ARKStepSVtolerances(m->ark, m->rtol, m->ark_abstol));
+    ARK_TRY(m, ARKStepSetMaxNumSteps(m->ark, KF_CV_MXSTEP));
+    if (kf_nz > 0) {
+      ARK_TRY(m, ARKStepRootInit(m->ark, kf_nz, cv_root));
+      ARK_TRY(m, ARKStepSetNoInactiveRootWarn(m->ark));
+    }
+    m->ark_jac = SUNDenseMatrix(nx, nx, ctx);
+    m->ark_ls = m->ark_jac ? SUNLinSol_Dense(m->ark_y, m->ark_jac, ctx) : NULL;
+    if (!m->ark_ls) {
+      kfrt_error(m, "fmi2DoStep: out of memory for the dense linear solver");
+      return 0;
+    }
+    ARK_TRY(m, ARKStepSetLinearSolver(m->ark, m->ark_ls, m->ark_jac));
+    ARK_TRY(m, ARKStepSetJacFn(m->ark, ark_jac));
+    /* ARKODE's default of 3 Newton iterations with a Newton matrix kept over several steps
+     * lost the tolerance at rtol 1e-10 (oscillator: 4e-5 against 2e-10 with 10) */
+    ARK_TRY(m, ARKStepSetMaxNonlinIters(m->ark, 10));
+  }
+  m->ark_rtol = m->rtol;
+  m->ark_h = 0.0;
+  if (kfrt_log_on(m, KF_LOG_ALL))
+    kfrt_log(m, fmi2OK, KF_LOG_ALL, "fmi2DoStep: ARKODE (%s Runge-Kutta) started at t = %.17g",
+             implicit ? "implicit" : "explicit", m->t);
+  return 1;
+}
+
+/* ARKODE ready to take a step from (t, x): its state is reset to them, whatever it held */
+static int ark_ready(kf_inst* m, int implicit) {
+  if (m->ark && (m->ark_implicit != implicit || m->ark_rtol != m->rtol)) ark_forget(m);
+  if (!m->ark && !ark_create(m, implicit)) return 0;
+  const rk_api* a = rk(m);
+  /* the explicit method starts with its last step size (no estimate: half its cost at 1 ms
+   * steps); the implicit one estimates it anew, since starting DIRK with the carried step
+   * size lost the tolerance (oscillator at rtol 1e-8: 2e-4 against 9e-9, tests/runtime) */
+  ARK_TRY(m, a->set_init_step(m->ark, implicit ? 0.0 : m->ark_h));
+  ARK_TRY(m, a->reset(m->ark, m->t, m->ark_y));
+  ARK_TRY(m, a->set_max_step(m->ark, m->r[KF_VR_MAX_STEP]));
+  /* new inputs alone: the last Jacobian still serves Newton's iteration (should it fail,
+   * ARKODE asks again and gets a fresh one) */
+  m->jac_reuse = implicit && m->cv_inputs_only;
+  m->cv_inputs_only = 0;
+  m->cv_reinit = 0;
+  /* CVODE's history, if any, is older than this step */
+  m->cv_stale = 1;
+  return 1;
+}
+
+static long ark_steps(kf_inst* m) {
+  long nst = 0;
+  rk(m)->num_steps(m->ark, &nst);
+  return nst;
+}
+
+static fmi2Status ark_fail(kf_inst* m, int flag, double tnow, double t0, double tend,
+                           const char* cause) {
+  char* name = flag ? rk(m)->flag_name(flag) : NULL;
+  char what[240];
+  snprintf(what, sizeof what, "%s%s%s (ARKODE)", cause, name ? " " : "", name ? name : "");
+  free(name);
+  return step_failed(m, 0, tnow, t0, tend, what);
+}
+
+static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit) {
+  if (!ark_ready(m, implicit)) {
+    m->state = KF_ERROR;
+    return fmi2Error;
+  }
+  const rk_api* a = rk(m);
+  const double budget = step_budget(m, tend - t0);
+  const long nst0 = ark_steps(m);
+  int events = 0;
+  for (;;) {
+    double tret = m->t, tprev = NAN, tnow = NAN;
+    /* ARKODE forgets its stop time once there, as CVODE does */
+    if (a->set_stop_time(m->ark, tend) != ARK_SUCCESS) {
+      kfrt_error(m, "fmi2DoStep: setting ARKODE's stop time %.17g failed", tend);
+      m->state = KF_ERROR;
+      return fmi2Error;
+    }
+    a->current_time(m->ark, &tprev);
+    int flag = a->evolve(m->ark, tend, m->ark_y, &tret, ARK_NORMAL);
+    a->current_time(m->ark, &tnow);
+    if (flag == ARK_SUCCESS || flag == ARK_TSTOP_RETURN) {
+      if (!(tret >= tend)) return ark_fail(m, 0, tnow, t0, tend, "stopped short of the step's end");
+      if (!kfrt_all_finite(m->x, kf_nx, NULL))
+        return ark_fail(m, 0, tnow, t0, tend, "the states are not finite");
+      break;
+    }
+    if (flag == ARK_ROOT_RETURN) {
+      m->n_events++;
+      if (kfrt_log_on(m, KF_LOG_EVENTS) && a->root_info(m->ark, m->roots) == ARK_SUCCESS) {
+        for (int i = 0; i < kf_nz; i++)
+          if (m->roots[i])
+            kfrt_log(m, fmi2OK, KF_LOG_EVENTS,
+                     "fmi2DoStep: state event at t = %.17g: indicator %d %s", tret, i,
+                     m->roots[i] > 0 ? "rising" : "falling");
+      }
+      if (++events > KF_MAX_EVENTS_PER_STEP)
+        return ark_fail(m, flag, tret, t0, tend,
+                        "more than " KF_STR(KF_MAX_EVENTS_PER_STEP)
+                        " state events in one step (chattering?):");
+      if (tret >= tend) break;
+      /* the model switches branch here: ARKODE goes on from the event with nothing of before */
+      if (a->reset(m->ark, tret, m->ark_y) != ARK_SUCCESS) {
+        kfrt_error(m, "fmi2DoStep: resetting ARKODE failed at the event at t = %.17g", tret);
+        m->state = KF_ERROR;
+        return fmi2Error;
+      }
+    } else if (!(flag == ARK_TOO_MUCH_WORK && tnow > tprev)) {
+      return ark_fail(m, flag, tnow, t0, tend, "ARKODE failed with");
+    }
+    if ((double)(ark_steps(m) - nst0) > budget) {
+      char cause[160];
+      snprintf(cause, sizeof cause,
+               "more than %.0f internal Runge-Kutta steps in one step (the model is too fast or "
+               "stiff for the step at this tolerance); last return", budget);
+      return ark_fail(m, flag, tnow, t0, tend, cause);
+    }
+  }
+  const long taken = ark_steps(m) - nst0;
+  /* the step size ARKODE would take next: the next communication step's first one */
+  double hcur = 0.0;
+  if (a->current_step(m->ark, &hcur) == ARK_SUCCESS && hcur > 0.0) m->ark_h = hcur;
+  if (m->solver == KF_SOLVER_AUTO && !implicit && taken > KF_ERK_STIFF_STEPS && !m->ark_stiff) {
+    m->ark_stiff = 1;
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL,
+               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
+               "%.17g: steps with new inputs go to the implicit one from now on", taken, t0,
+               tend);
+  }
+  m->t = tend;
+  m->n_rk_steps++;
+  kfrt_touch(m);
+  return fmi2OK;
+}
+
+/* which solver takes the step: 0 CVODE, 1 explicit Runge-Kutta, 2 implicit */
+static int step_solver(const kf_inst* m) {
+  switch (m->solver) {
+    case KF_SOLVER_ERK: return 1;
+    case KF_SOLVER_DIRK: return 2;
+    case KF_SOLVER_AUTO: return m->new_inputs ? (m->ark_stiff ? 2 : 1) : 0;
+    default: return 0;
+  }
+}
+
 static fmi2Status integrate(kf_inst* m, double t0, double tend) {
   if (!kfrt_constants(m, "fmi2DoStep")) return fmi2Error;
   if (kf_nx == 0) {
@@ -337,6 +617,8 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
     kfrt_touch(m);
     return fmi2OK;
   }
+  const int rk = step_solver(m);
+  if (rk) return ark_integrate(m, t0, tend, rk == 2);
   if (!cv_ready(m)) {
     m->state = KF_ERROR;
     return fmi2Error;
@@ -450,6 +732,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
   memcpy(m->x_step, m->x, sizeof(double) * (size_t)kf_nx);
   m->cv_msg_status = fmi2Discard;
   fmi2Status st = integrate(m, m->t, tend);
+  m->new_inputs = 0;
   m->cv_msg_status = fmi2Error;
   if (st == fmi2OK) {
     m->last_ok_time = m->t;

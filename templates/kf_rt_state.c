@@ -11,7 +11,8 @@
  *       24     8  FNV-1a hash of the model's GUID
  *       32    24  nx, np, ni, ny, nz, nc (int32)
  *       56     4  fmi2Type of the instance that saved it
- *       60     4  reserved (0)
+ *       60     4  runtime flags: 1 = new inputs set since the last step, 2 = the explicit
+ *                 Runge-Kutta method was found too slow for the model (solver auto)
  *       64    24  state machine state, solver, toleranceDefined, stopTimeDefined,
  *                 a-step-was-made, status of the last step (int32)
  *       88    40  t, rtol, startTime, stopTime, lastSuccessfulTime (double)
@@ -22,7 +23,8 @@
  * instances of the same FMU on the same platform, as FMI 2.0 intends. Derived constants and
  * caches are not saved; they are recomputed. CVODE's history is not saved either: restoring
  * restarts CVODE, and saving restarts it too, so the run that saved and the run that
- * restored continue from the same start, bit for bit. */
+ * restored continue from the same start, bit for bit (the Runge-Kutta solver's carried step
+ * size is forgotten on both sides alike). */
 #include <string.h>
 
 #include "kf_rt.h"
@@ -94,6 +96,7 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put32(b, 48, kf_nz);
   put32(b, 52, kf_nc);
   put32(b, 56, (int32_t)m->type);
+  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0));
   put32(b, 64, m->state);
   put32(b, 68, m->solver);
   put32(b, 72, m->tol_defined);
@@ -149,7 +152,7 @@ static int check_blob(kf_inst* m, const char* fn, const unsigned char* b, size_t
   int allowed = m->type == fmi2ModelExchange ? me_states : cs_states;
   /* exactly one known bit */
   if (st <= 0 || (st & (st - 1)) != 0 || !(st & allowed) ||
-      (solver != KF_SOLVER_BDF && solver != KF_SOLVER_ADAMS)) {
+      (solver < KF_SOLVER_BDF || solver > KF_SOLVER_DIRK)) {
     kfrt_error(m, "%s: FMU state holds an invalid state machine state or solver", fn);
     return 0;
   }
@@ -168,6 +171,9 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->start_time = getd(b, 104);
   m->stop_time = getd(b, 112);
   m->last_ok_time = getd(b, 120);
+  m->new_inputs = (get32(b, 60) & 1) != 0;
+  m->ark_stiff = (get32(b, 60) & 2) != 0;
+  m->ark_h = 0.0;
   memcpy(m->r, b + KF_STATE_FIXED, 8u * ((size_t)kf_nreal + 1u));
   m->c_dirty = 1;
   kfrt_touch(m);
@@ -222,6 +228,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
   /* the saving run restarts CVODE here as a restoring run will */
   m->cv_reinit = 1;
   m->cv_inputs_only = 0;
+  m->ark_h = 0.0;
   return fmi2OK;
 }
 

@@ -107,19 +107,28 @@ static inline const char* kf_log_category_description(int i) {
 #define KF_MAX_STEP_VARIABILITY "tunable"
 #define KF_MAX_STEP_UNIT "s"
 #define KF_MAX_STEP_DESCRIPTION "Co-Simulation: largest internal step of CVODE (0 = no limit)"
-/* Integer KF_IVR_SOLVER: 0 = BDF with Newton and the dense Jacobian (stiff, the default),
- * 1 = Adams-Moulton with fixed-point iteration (non-stiff) */
+/* Integer KF_IVR_SOLVER: how fmi2DoStep integrates.
+ * 0 = CVODE BDF with Newton and the dense Jacobian (stiff), 1 = CVODE Adams-Moulton with
+ * fixed-point iteration (non-stiff), 2 = automatic (the default): CVODE BDF for steps whose
+ * inputs hold still, ARKODE's one-step Runge-Kutta (explicit; implicit DIRK once the explicit one
+ * proved too slow for the model) for steps that start with new inputs, 3 = ARKODE explicit
+ * Runge-Kutta for every step, 4 = ARKODE implicit (DIRK, Newton, dense Jacobian) for every step */
 #define KF_SOLVER_NAME "solver.method"
 #define KF_SOLVER_BDF 0
 #define KF_SOLVER_ADAMS 1
-#define KF_SOLVER_START 0
-#define KF_SOLVER_START_STR "0"
+#define KF_SOLVER_AUTO 2
+#define KF_SOLVER_ERK 3
+#define KF_SOLVER_DIRK 4
+#define KF_SOLVER_START KF_SOLVER_AUTO
+#define KF_SOLVER_START_STR "2"
 #define KF_SOLVER_MIN_STR "0"
-#define KF_SOLVER_MAX_STR "1"
+#define KF_SOLVER_MAX_STR "4"
 #define KF_SOLVER_CAUSALITY "parameter"
 #define KF_SOLVER_VARIABILITY "fixed"
-#define KF_SOLVER_DESCRIPTION \
-  "Co-Simulation: 0 = BDF with Newton and analytic Jacobian (stiff), 1 = Adams, fixed point"
+#define KF_SOLVER_DESCRIPTION                                                                 \
+  "Co-Simulation: 0 = CVODE BDF (stiff), 1 = CVODE Adams (non-stiff), 2 = automatic: BDF "   \
+  "while the inputs hold, ARKODE Runge-Kutta for steps with new inputs, 3 = ARKODE explicit " \
+  "Runge-Kutta, 4 = ARKODE implicit Runge-Kutta (DIRK)"
 
 /* relative tolerance of CVODE when fmi2SetupExperiment defines none; absolute tolerance of
  * state i is rtol * |nominal_i| (1 where the nominal is 0) */

@@ -50,7 +50,8 @@ foreach(lib kf_runtime_static kf_runtime_static_past)
   target_include_directories(${lib} PUBLIC ${KF_TEMPLATES_DIR} ${KF_FMI_HEADERS}
                                            ${KF_SUNDIALS_INCLUDE})
   target_link_libraries(${lib} PUBLIC
-    ${KF_SUNDIALS_LIBDIR}/libsundials_cvode.a ${KF_SUNDIALS_LIBDIR}/libsundials_nvecserial.a
+    ${KF_SUNDIALS_LIBDIR}/libsundials_arkode.a ${KF_SUNDIALS_LIBDIR}/libsundials_cvode.a
+    ${KF_SUNDIALS_LIBDIR}/libsundials_nvecserial.a
     ${KF_SUNDIALS_LIBDIR}/libsundials_sunmatrixdense.a
     ${KF_SUNDIALS_LIBDIR}/libsundials_sunlinsoldense.a m)
 endforeach()

@@ -5,6 +5,7 @@
 #include <math.h>
 
 #include "kf_model.h"
+#include "kf_runtime_info.h"
 #include "rt_test.h"
 
 enum { VR_Q = 0, VR_U, VR_DQ, VR_DU, VR_L, VR_D, VR_G, VR_QSTOP, VR_KSTOP, VR_TAU, VR_ANGLE,
@@ -209,7 +210,7 @@ static void test_wrong_state_cs(void) {
   CHECK_ERR(api.GetReal(c, &q, 1, &r));
   CHECK(api.EnterInitializationMode(c) == fmi2OK);
   CHECK(api.GetReal(c, &q, 1, &r) == fmi2OK && r == kf_x_start[0]);
-  CHECK(api.GetInteger(c, &ivr, 1, &solver) == fmi2OK && solver == 0);
+  CHECK(api.GetInteger(c, &ivr, 1, &solver) == fmi2OK && solver == KF_SOLVER_START);
   CHECK(api.ExitInitializationMode(c) == fmi2OK);
   CHECK(api.DoStep(c, 0.0, 0.1, 1) == fmi2OK);
   CHECK(log_.wrong_instance == 0);
@@ -279,8 +280,9 @@ static void test_bad_arguments(void) {
 
   fmi2Component s = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
   const fmi2ValueReference ivr = KF_IVR_SOLVER;
-  const fmi2Integer three = 3;
-  CHECK_ERR(api.SetInteger(s, &ivr, 1, &three));
+  const fmi2Integer five = 5, minus_one = -1;
+  CHECK_ERR(api.SetInteger(s, &ivr, 1, &five));
+  CHECK_ERR(api.SetInteger(s, &ivr, 1, &minus_one));
   CHECK_ERR(api.SetupExperiment(s, fmi2True, -1e-6, 0.0, 0, 0));
   CHECK_ERR(api.SetupExperiment(s, fmi2False, 0.0, 1.0, fmi2True, 0.5));
   CHECK_ERR(api.SetupExperiment(s, fmi2False, 0.0, NAN, 0, 0));

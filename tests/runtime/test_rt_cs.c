@@ -6,6 +6,7 @@
 #include <math.h>
 
 #include "kf_model.h"
+#include "kf_runtime_info.h"
 #include "rt_test.h"
 
 #define PI 3.14159265358979323846
@@ -21,6 +22,18 @@ static fmi2Component start(double tol, const fmi2ValueReference* vr, const doubl
                            size_t n) {
   fmi2Component c = rt_start(&api, fmi2CoSimulation, kf_guid, &cb, tol, 0.0, vr, val, n);
   CHECK(c != NULL);
+  return c;
+}
+
+/* an instance with solver.method set before its experiment */
+static fmi2Component start_solver(double tol, int solver) {
+  fmi2Component c = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
+  CHECK(c != NULL);
+  const fmi2ValueReference ivr = KF_IVR_SOLVER;
+  CHECK(api.SetInteger(c, &ivr, 1, &solver) == fmi2OK);
+  CHECK(api.SetupExperiment(c, tol > 0, tol, 0.0, fmi2False, 0.0) == fmi2OK);
+  CHECK(api.EnterInitializationMode(c) == fmi2OK);
+  CHECK(api.ExitInitializationMode(c) == fmi2OK);
   return c;
 }
 
@@ -139,6 +152,49 @@ static void test_input_every_step(void) {
   api.FreeInstance(c);
 }
 
+/* max error over 10 s of 50 ms steps against the exact zero-order-hold solution, with a new
+ * input at every step (changing) or the same one throughout (held) */
+static double zoh_error(int solver, double tol, int changing) {
+  fmi2Component c = start_solver(tol, solver);
+  const fmi2ValueReference f = VR_F;
+  const double h = 0.05;
+  double t = 0.0, xe = 1.0, ve = 0.0, err = 0.0;
+  for (int k = 0; k < 200; k++) {
+    const double F = changing ? 4.0 + 3.0 * sin(0.37 * k) : 7.0;
+    CHECK(api.SetReal(c, &f, 1, &F) == fmi2OK);
+    CHECK(api.DoStep(c, t, h, fmi2True) == fmi2OK);
+    t += h;
+    linear(2.0, F, xe, ve, h, &xe, &ve);
+    double x, v;
+    get_xv(c, &x, &v);
+    err = fmax(err, fmax(fabs(x - xe), fabs(v - ve)));
+  }
+  api.FreeInstance(c);
+  return err;
+}
+
+/* the error with an input that changes at every step follows the tolerance: it falls as the
+ * tolerance tightens and stays within 10x of the error with the input held still (a CVODE
+ * restarted at every step was first order in the step, whatever the tolerance) */
+static void test_input_tolerance(void) {
+  const double tols[4] = {1e-4, 1e-6, 1e-8, 1e-10};
+  const int solvers[3] = {KF_SOLVER_AUTO, KF_SOLVER_ERK, KF_SOLVER_DIRK};
+  const char* names[3] = {"auto", "explicit RK", "implicit RK"};
+  for (int s = 0; s < 3; s++) {
+    double prev = INFINITY;
+    for (int i = 0; i < 4; i++) {
+      double changing = zoh_error(solvers[s], tols[i], 1);
+      double held = zoh_error(solvers[s], tols[i], 0);
+      printf("%-11s rtol %.0e: max error %.2e with a new input every step, %.2e held\n",
+             names[s], tols[i], changing, held);
+      CHECK(changing < prev);
+      CHECK(changing <= 10.0 * held);
+      CHECK(changing <= 100.0 * tols[i]);
+      prev = changing;
+    }
+  }
+}
+
 /* inputs and parameters set between steps act from the step they are set before */
 static void test_inputs_and_parameters(void) {
   fmi2Component c = start(1e-10, NULL, NULL, 0);
@@ -239,9 +295,10 @@ static void test_events(void) {
   api.FreeInstance(c);
 }
 
-/* CVODE restarts only when something changed: counted through the logAll trace */
+/* CVODE restarts only when something changed: counted through the logAll trace (CVODE for
+ * every step: solver.method BDF) */
 static void test_reinit_policy(void) {
-  fmi2Component c = start(1e-8, NULL, NULL, 0);
+  fmi2Component c = start_solver(1e-8, KF_SOLVER_BDF);
   const fmi2String cats[1] = {"logAll"};
   CHECK(api.SetDebugLogging(c, fmi2True, 1, cats) == fmi2OK);
   rt_log_clear(&log_);
@@ -403,6 +460,7 @@ int main(void) {
   test_variable_steps();
   test_inputs_and_parameters();
   test_input_every_step();
+  test_input_tolerance();
   test_events();
   test_reinit_policy();
   test_nonfinite();

@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 #include "kf_model.h"
+#include "kf_runtime_info.h"
 #include "rt_test.h"
 
 enum { VR_Q = 0, VR_U, VR_DQ, VR_DU, VR_L, VR_D, VR_G, VR_QSTOP, VR_KSTOP, VR_TAU, VR_ANGLE,
@@ -87,7 +88,7 @@ static void test_get_set(void) {
   CHECK(run(f, t, rec4));
   CHECK(rt_same_bits(rec1, rec4, 3 * M));
   fmi2Integer solver = -1;
-  CHECK(api.GetInteger(f, &ivr, 1, &solver) == fmi2OK && solver == 0);
+  CHECK(api.GetInteger(f, &ivr, 1, &solver) == fmi2OK && solver == KF_SOLVER_START);
 
   /* a state handle is reused by a second fmi2GetFMUstate */
   fmi2FMUstate again = s;
