@@ -2,7 +2,7 @@
 
 #include <string.h>
 
-#include "../../templates/kf_runtime_info.h"
+#include "kf_runtime_info.h"
 
 void emit_html_escape(base_buf* out, const char* text) {
   for (const char* p = text; p && *p; p++) {

@@ -5,6 +5,7 @@
 
 #include "check.h"
 #include "emit/docs.h"
+#include "kf_runtime_info.h"
 
 static int count(const char* hay, const char* needle) {
   int n = 0;
@@ -74,7 +75,7 @@ int main(void) {
     xmlXPathFreeObject(nom);
     xmlXPathObjectPtr mx =
         xmlXPathEvalExpression(BAD_CAST "string(//table[@id='solver']/tr[td[1]='solver.method']/td[5])", c);
-    CHECK(mx && strcmp((const char*)mx->stringval, "1") == 0);
+    CHECK(mx && strcmp((const char*)mx->stringval, KF_SOLVER_MAX_STR) == 0);
     xmlXPathFreeObject(mx);
     xmlXPathFreeContext(c);
     xmlFreeDoc(doc);
