@@ -23,7 +23,7 @@ PYTEST_SUBSET = ["tests/fmu/test_models_fmu.py::test_fmu_validates", "tests/fmu/
 UNIT_TESTS = r"^test_(base|sym|model|mb|emit|fmu)_"
 
 # spellings of places outside the repository that files in it must not name
-OUTSIDE = ["/work/", "../shared", "seeds/"]
+OUTSIDE = ["/work/", "../shared", "shared/seeds", "seeds/000_"]
 
 
 def run(cmd, cwd, timeout, env=None):

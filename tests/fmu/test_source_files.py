@@ -13,8 +13,6 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
 
-SUNDIALS = ["libsundials_cvode.a", "libsundials_nvecserial.a", "libsundials_sunmatrixdense.a",
-            "libsundials_sunlinsoldense.a"]
 
 
 @pytest.fixture(scope="module")
@@ -59,10 +57,13 @@ def test_fmpy_rebuilds_the_binary_from_sources(fmu, tmp_path):
     so = unz / "binaries" / "linux64" / "pendulum.so"
     ref = simulate_fmu(str(unz), stop_time=1.0, output_interval=0.1, fmi_type="CoSimulation")
     so.unlink()
-    libdir = "/usr/lib/x86_64-linux-gnu"
+    # the SUNDIALS archives the README's command links, as an importer reading it would
+    readme = (unz / "sources" / "README.txt").read_text()
+    libs = re.findall(r"\S+/libsundials_\w+\.a", readme)
+    assert any(l.endswith("libsundials_cvode.a") for l in libs), readme
     (tmp_path / "b").mkdir()
     build_platform_binary(unz, build_dir=tmp_path / "b", cmake_options={
-        "CMAKE_C_STANDARD_LIBRARIES:STRING": " ".join(f"{libdir}/{l}" for l in SUNDIALS) + " -lm",
+        "CMAKE_C_STANDARD_LIBRARIES:STRING": " ".join(libs) + " -lm",
         "CMAKE_POSITION_INDEPENDENT_CODE:BOOL": "ON",
     })
     assert so.is_file()
