@@ -8,24 +8,120 @@
 
 #include "emit/modeldesc.h"
 
-/* how leaves are spelt in the generated functions */
+/* how leaves are spelt in the generated functions: by the enum constant of their position,
+ * x[X_q_theta], p[P_m], in[IN_T], c[C_P3] (the constant's name in equations.txt), as the FMI
+ * Reference FMUs name their variables */
 typedef struct {
-  int n;            /* dofs: u_i is x[n + i] */
-  const int* cmap;  /* constant index -> position in c[] */
+  const mdl_model* m;
+  int n;           /* dofs: u_i is x[n + i] */
+  const int* cmap; /* constant index -> position in c[] */
+  const char* const* cnames; /* position in c[] -> the constant's name */
 } names;
+
+static int is_identifier(const char* s) {
+  if (!s || !((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || *s == '_')) return 0;
+  for (; *s; s++)
+    if (!((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || (*s >= '0' && *s <= '9') ||
+          *s == '_'))
+      return 0;
+  return 1;
+}
+
+/* "X_q_theta" for state i (q_i, then u_i); a number when the name is no C identifier */
+static void state_name(base_buf* b, const names* nm, int i) {
+  const char* dof = nm->m->dofs[i % nm->n].name;
+  if (is_identifier(dof))
+    base_buf_printf(b, "X_%c_%s", i < nm->n ? 'q' : 'u', dof);
+  else
+    base_buf_printf(b, "%d", i);
+}
+
+static void indexed_name(base_buf* b, const char* prefix, const char* name, int i) {
+  if (is_identifier(name))
+    base_buf_printf(b, "%s%s", prefix, name);
+  else
+    base_buf_printf(b, "%d", i);
+}
 
 static void leaf_name(void* ud, base_buf* b, const sym_expr* s) {
   const names* nm = ud;
   switch (s->fn) {
-    case SYM_COORD: base_buf_printf(b, "x[%d]", s->index); break;
-    case SYM_SPEED: base_buf_printf(b, "x[%d]", nm->n + s->index); break;
-    case SYM_PARAM: base_buf_printf(b, "p[%d]", s->index); break;
-    case SYM_INPUT: base_buf_printf(b, "in[%d]", s->index); break;
+    case SYM_COORD:
+    case SYM_SPEED:
+      base_buf_puts(b, "x[");
+      state_name(b, nm, s->fn == SYM_COORD ? s->index : nm->n + s->index);
+      base_buf_putc(b, ']');
+      break;
+    case SYM_PARAM:
+      base_buf_puts(b, "p[");
+      indexed_name(b, "P_", nm->m->params[s->index].name, s->index);
+      base_buf_putc(b, ']');
+      break;
+    case SYM_INPUT:
+      base_buf_puts(b, "in[");
+      indexed_name(b, "IN_", nm->m->inputs[s->index].name, s->index);
+      base_buf_putc(b, ']');
+      break;
     case SYM_TIME: base_buf_puts(b, "t"); break;
-    case SYM_CONST: base_buf_printf(b, "c[%d]", nm->cmap ? nm->cmap[s->index] : s->index); break;
-    case SYM_SEED: base_buf_printf(b, "s[%d]", s->index); break;
+    case SYM_CONST:
+      base_buf_puts(b, "c[");
+      indexed_name(b, "C_", s->name, nm->cmap[s->index]);
+      base_buf_putc(b, ']');
+      break;
+    case SYM_SEED: /* the direction: s[state], then s[2n + input] */
+      base_buf_puts(b, "s[");
+      if (s->index < 2 * nm->n)
+        state_name(b, nm, s->index);
+      else
+        base_buf_printf(b, "%d", s->index);
+      base_buf_putc(b, ']');
+      break;
     default: base_buf_printf(b, "/* unexpected symbol %s */ 0.0", s->name); break;
   }
+}
+
+/* "array[name]" targets, one per output of a tape; free with free_targets */
+typedef void (*target_name_fn)(base_buf* b, const names* nm, int i);
+static char** make_targets(const char* array, int n, target_name_fn fn, const names* nm) {
+  char** t = malloc((size_t)(n ? n : 1) * sizeof *t);
+  for (int i = 0; i < n; i++) {
+    base_buf b = {0};
+    base_buf_printf(&b, "%s[", array);
+    fn(&b, nm, i);
+    base_buf_putc(&b, ']');
+    t[i] = b.data;
+  }
+  return t;
+}
+
+static void free_targets(char** t, int n) {
+  for (int i = 0; i < n; i++) free(t[i]);
+  free(t);
+}
+
+static void output_name(base_buf* b, const names* nm, int i) {
+  indexed_name(b, "Y_", nm->m->outputs[i].name, i);
+}
+
+static void const_name(base_buf* b, const names* nm, int i) {
+  indexed_name(b, "C_", nm->cnames[i], i);
+}
+
+static void number_name(base_buf* b, const names* nm, int i) {
+  (void)nm;
+  base_buf_printf(b, "%d", i);
+}
+
+/* enum { PREFIX_name = k, ... } for the names that are C identifiers */
+static void print_enum(base_buf* out, const char* what, const char* prefix, int n,
+                       const char* const* nms) {
+  int any = 0;
+  for (int i = 0; i < n; i++) any |= is_identifier(nms[i]);
+  if (!any) return;
+  base_buf_printf(out, "/* positions in %s */\nenum {\n", what);
+  for (int i = 0; i < n; i++)
+    if (is_identifier(nms[i])) base_buf_printf(out, "  %s%s = %d,\n", prefix, nms[i], i);
+  base_buf_puts(out, "};\n\n");
 }
 
 /* ---- walking the DAG: constants used, conditions of ifs ---- */
@@ -70,32 +166,55 @@ static void reach_rec(sym_expr* e, char* seen, int kind, char* hit) {
   for (uint32_t i = 0; i < e->n; i++) reach_rec(e->args[i], seen, kind, hit);
 }
 
-static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es,
-                       const char* target_fmt, int offset, names* nm, sym_opcount* count) {
-  char** targets = malloc((size_t)(n ? n : 1) * sizeof *targets);
-  for (int i = 0; i < n; i++) {
-    char buf[64];
-    snprintf(buf, sizeof buf, target_fmt, i + offset);
-    targets[i] = strdup(buf);
-  }
+static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es, const char* array,
+                       target_name_fn target, names* nm, sym_opcount* count) {
+  char** targets = make_targets(array, n, target, nm);
   sym_tape* t = sym_tape_build(ctx, n, es);
   if (t) {
     sym_tape_print_c(out, t, (const char* const*)targets, leaf_name, nm, 2);
     if (count) *count = sym_tape_count(t);
     sym_tape_free(t);
   }
-  for (int i = 0; i < n; i++) free(targets[i]);
-  free(targets);
+  free_targets(targets, n);
 }
 
-/* the 2n derivative expressions (q', u') */
+/* the 2n derivative expressions (q', u'), their parameter-only parts named as constants so
+ * that kf_constants computes them once, not every step */
 static sym_expr** derivative_exprs(const mb_system* s) {
   sym_expr** d = malloc((size_t)(2 * s->n + 1) * sizeof *d);
   for (int i = 0; i < s->n; i++) {
     d[i] = s->qdot[i];
     d[s->n + i] = s->udot[i];
   }
+  sym_hoist_consts(s->ctx, 2 * s->n, d, d);
   return d;
+}
+
+/* kf_derivatives' body with the section comments of equations.txt: the tape computes each q'
+ * (Step 2) as soon as all it needs is there and before any u', so everything up to the last q'
+ * is kinematics, and the rest the dynamics of Step 3 */
+static void derivative_sections(base_buf* out, const base_buf* body, const mb_system* s,
+                                const names* nm) {
+  const char* text = body->data ? body->data : "";
+  base_buf last = {0};
+  base_buf_puts(&last, "  dx[");
+  state_name(&last, nm, s->n - 1);
+  base_buf_puts(&last, "] = ");
+  const char* at = s->n ? strstr(text, last.data) : NULL;
+  const char* split = at ? strchr(at, '\n') : NULL;
+  base_buf_free(&last);
+  if (s->n) base_buf_puts(out, "  /* kinematical equations (Step 2): q' = S^-1 v */\n");
+  if (!split) {
+    base_buf_puts(out, text);
+    return;
+  }
+  split++;
+  base_buf_printf(out, "%.*s", (int)(split - text), text);
+  base_buf_puts(out, "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
+                     "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
+  for (int i = 0; i < s->n; i++) base_buf_printf(out, " %d", s->order[i] + 1);
+  base_buf_puts(out, ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
+  base_buf_puts(out, split);
 }
 
 sym_opcount emit_count_derivatives(const mb_system* s) {
@@ -124,8 +243,25 @@ static void c_string(base_buf* out, const char* s) {
   base_buf_putc(out, '"');
 }
 
-static void unused(base_buf* out, const char* names_list) {
-  base_buf_printf(out, "  %s\n", names_list);
+/* whether the C text names `id` as a whole identifier */
+static int mentions(const char* text, const char* id) {
+  size_t n = strlen(id);
+  for (const char* p = text ? strstr(text, id) : NULL; p; p = strstr(p + 1, id)) {
+    int before = p > text && (is_identifier((char[]){p[-1], 0}) || (p[-1] >= '0' && p[-1] <= '9'));
+    char after = p[n];
+    int cont = (after >= 'a' && after <= 'z') || (after >= 'A' && after <= 'Z') ||
+               (after >= '0' && after <= '9') || after == '_';
+    if (!before && !cont) return 1;
+  }
+  return 0;
+}
+
+/* a function body, after `(void)` for exactly the arguments (of the NULL-terminated list) that
+ * it does not use */
+static void put_body(base_buf* out, const char* const* args, const base_buf* body) {
+  for (int i = 0; args[i]; i++)
+    if (!mentions(body->data, args[i])) base_buf_printf(out, "  (void)%s;\n", args[i]);
+  if (body->data) base_buf_puts(out, body->data);
 }
 
 /* seeds of the directional derivatives: s[j] for state j, s[nx + k] for input k */
@@ -148,15 +284,23 @@ static sym_expr* seed_of(void* ud, sym_ctx* ctx, sym_expr* sym) {
  * and the dense Jacobian is one tangent evaluation per column. Unlike a symbolic entry per
  * Jacobian element, the code stays proportional to the model's own. */
 static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname, int ne,
-                                 sym_expr* const* es, const char* jx, const char* ju,
-                                 const seeds* sd, int ni, names* nm) {
+                                 sym_expr* const* es, target_name_fn target, const char* jx,
+                                 const char* ju, const seeds* sd, int ni, names* nm) {
   sym_expr** d = malloc((size_t)(ne + 1) * sizeof *d);
   sym_jvp(ctx, ne, es, seed_of, (void*)sd, d);
+  sym_hoist_consts(ctx, ne, d, d);
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
+  base_buf_printf(out,
+                  "/* ds = the directional derivative of kf_%s along s (states, then inputs), by\n"
+                  " * forward-mode differentiation of the same equations; kf_jac_%s takes one\n"
+                  " * direction per column */\n",
+                  fname + 8, fname + 8);
   base_buf_printf(out, "KF_RARELY_RUN static void %s(%s, const double* s, double* ds) {\n", fname,
                   args);
-  base_buf_puts(out, "  (void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;\n  (void)ds;\n");
-  print_tape(out, ctx, ne, d, "ds[%d]", 0, nm, NULL);
+  base_buf body = {0};
+  print_tape(&body, ctx, ne, d, "ds", target, nm, NULL);
+  put_body(out, (const char* const[]){"t", "x", "p", "c", "in", "s", "ds", NULL}, &body);
+  base_buf_free(&body);
   base_buf_puts(out, "}\n\n");
   int nv = sd->nx + ni;
   base_buf_printf(out,
@@ -180,12 +324,16 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   emit_cgen_stats st;
   memset(&st, 0, sizeof st);
   sym_expr** dx = derivative_exprs(s);
+  sym_expr** ys = malloc((size_t)(ny + 1) * sizeof *ys);
+  sym_hoist_consts(ctx, ny, s->outputs, ys);
   /* tangents first: they may introduce constants and conditions too */
   seeds sd = {n, nx};
   sym_expr** tdx = malloc((size_t)(nx + 1) * sizeof *tdx);
   sym_expr** ty = malloc((size_t)(ny + 1) * sizeof *ty);
   sym_jvp(ctx, nx, dx, seed_of, &sd, tdx);
-  sym_jvp(ctx, ny, s->outputs, seed_of, &sd, ty);
+  sym_jvp(ctx, ny, ys, seed_of, &sd, ty);
+  sym_hoist_consts(ctx, nx, tdx, tdx);
+  sym_hoist_consts(ctx, ny, ty, ty);
   if (sym_error(ctx)) {
     base_error(diags, BASE_ERR_MATH, (base_loc){m->file, 0, 0}, "%s", sym_error(ctx));
     return BASE_ERR_MATH;
@@ -195,13 +343,14 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   uint32_t cap = sym_node_count(ctx) + 1;
   walk w = {calloc(cap, 1), malloc(cap * sizeof(sym_expr*)), 0, malloc(cap * sizeof(sym_expr*)), 0};
   for (int i = 0; i < nx; i++) walk_rec(&w, dx[i]);
-  for (int i = 0; i < ny; i++) walk_rec(&w, s->outputs[i]);
+  for (int i = 0; i < ny; i++) walk_rec(&w, ys[i]);
   for (int i = 0; i < nx; i++) walk_rec(&w, tdx[i]);
   for (int i = 0; i < ny; i++) walk_rec(&w, ty[i]);
   int nconst_sym = sym_symbols_of_kind(ctx, SYM_CONST, NULL, 0);
   int* cmap = calloc((size_t)nconst_sym + 1, sizeof *cmap);
   /* constants in order of their index, which is an order in which each depends on earlier ones */
   sym_expr** cdefs = malloc((size_t)(w.nconsts + 1) * sizeof *cdefs);
+  const char** cnames = malloc((size_t)(w.nconsts + 1) * sizeof *cnames);
   {
     char* used = calloc((size_t)nconst_sym + 1, 1);
     for (int k = 0; k < w.nconsts; k++) used[w.consts[k]->index] = 1;
@@ -211,6 +360,7 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
     for (int k = 0; k < nconst_sym; k++) {
       if (!used[all[k]->index]) continue;
       cmap[all[k]->index] = nc;
+      cnames[nc] = all[k]->name;
       cdefs[nc++] = sym_expand_interm(ctx, all[k]->def);
     }
     st.nc = nc;
@@ -219,7 +369,7 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   }
   st.nz = w.nconds;
   t->n_event_indicators = st.nz;
-  names nm = {n, cmap};
+  names nm = {m, n, cmap, cnames};
 
   /* sizes and tables */
   base_buf_puts(out, "#include <math.h>\n\n#include \"kf_model.h\"\n\n");
@@ -236,6 +386,26 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                   "const int kf_nx = %d;\nconst int kf_np = %d;\nconst int kf_ni = %d;\n"
                   "const int kf_ny = %d;\nconst int kf_nc = %d;\nconst int kf_nz = %d;\n\n",
                   nx, np, ni, ny, st.nc, st.nz);
+  {
+    const char** nms = calloc((size_t)(nx + np + ni + ny + 1), sizeof *nms);
+    base_buf* xn = calloc((size_t)nx + 1, sizeof *xn);
+    for (int i = 0; i < nx; i++) {
+      base_buf_printf(&xn[i], "%c_%s", i < n ? 'q' : 'u', m->dofs[i % n].name);
+      nms[i] = xn[i].data;
+    }
+    print_enum(out, "x[] (states) and dx[] (their derivatives)", "X_", nx, nms);
+    for (int i = 0; i < nx; i++) base_buf_free(&xn[i]);
+    free(xn);
+    for (int k = 0; k < np; k++) nms[k] = m->params[k].name;
+    print_enum(out, "p[] (parameters)", "P_", np, nms);
+    for (int k = 0; k < ni; k++) nms[k] = m->inputs[k].name;
+    print_enum(out, "in[] (inputs)", "IN_", ni, nms);
+    for (int k = 0; k < ny; k++) nms[k] = m->outputs[k].name;
+    print_enum(out, "y[] (outputs)", "Y_", ny, nms);
+    print_enum(out, "c[] (parameter-only subexpressions, named as in equations.txt)", "C_", st.nc,
+               cnames);
+    free(nms);
+  }
   base_buf_puts(out, "const char kf_model_name[] = ");
   c_string(out, m->name);
   base_buf_puts(out, ";\n");
@@ -266,34 +436,48 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   /* constants */
   base_buf_puts(out, "/* parameter-only subexpressions, recomputed when a parameter changes */\n");
   base_buf_puts(out, "int kf_constants(const double* p, double* c) {\n");
-  unused(out, "(void)p;\n  (void)c;");
-  print_tape(out, ctx, st.nc, cdefs, "c[%d]", 0, &nm, &st.constants);
-  base_buf_printf(out, "  for (int k = 0; k < %d; k++)\n    if (!isfinite(c[k])) return 1;\n",
-                  st.nc);
+  base_buf body = {0};
+  print_tape(&body, ctx, st.nc, cdefs, "c", const_name, &nm, &st.constants);
+  if (st.nc)
+    base_buf_printf(&body, "  for (int k = 0; k < %d; k++)\n    if (!isfinite(c[k])) return 1;\n",
+                    st.nc);
+  put_body(out, (const char* const[]){"p", "c", NULL}, &body);
   base_buf_puts(out, "  return 0;\n}\n\n");
 
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
-  const char* voids = "(void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;";
-  base_buf_printf(out, "/* kinematical equations (q') and the solved dynamical equations (u') */\n");
+  const char* const dx_args[] = {"t", "x", "p", "c", "in", "dx", NULL};
+  const char* const y_args[] = {"t", "x", "p", "c", "in", "y", NULL};
+  const char* const z_args[] = {"t", "x", "p", "c", "in", "z", NULL};
+  base_buf_printf(out, "/* the state derivatives: q' from the kinematical equations, u' from the "
+                       "dynamical ones */\n");
   base_buf_printf(out, "void kf_derivatives(%s, double* dx) {\n", args);
-  unused(out, voids);
-  print_tape(out, ctx, nx, dx, "dx[%d]", 0, &nm, &st.derivatives);
+  base_buf_free(&body);
+  print_tape(&body, ctx, nx, dx, "dx", state_name, &nm, &st.derivatives);
+  base_buf sections = {0};
+  derivative_sections(&sections, &body, s, &nm);
+  put_body(out, dx_args, &sections);
+  base_buf_free(&sections);
   base_buf_puts(out, "}\n\n");
 
+  base_buf_puts(out, "/* the outputs of the model file, in its order */\n");
   base_buf_printf(out, "void kf_outputs(%s, double* y) {\n", args);
-  unused(out, voids);
-  print_tape(out, ctx, ny, s->outputs, "y[%d]", 0, &nm, &st.outputs);
+  base_buf_free(&body);
+  print_tape(&body, ctx, ny, ys, "y", output_name, &nm, &st.outputs);
+  put_body(out, y_args, &body);
   base_buf_puts(out, "}\n\n");
 
   base_buf_puts(out, "/* one indicator per condition of a piecewise if: it changes sign at the switch */\n");
   base_buf_printf(out, "void kf_event_indicators(%s, double* z) {\n", args);
-  unused(out, voids);
-  base_buf_puts(out, "  (void)z;\n");
-  print_tape(out, ctx, st.nz, w.conds, "z[%d]", 0, &nm, NULL);
+  base_buf_free(&body);
+  print_tape(&body, ctx, st.nz, w.conds, "z", number_name, &nm, NULL);
+  put_body(out, z_args, &body);
+  base_buf_free(&body);
   base_buf_puts(out, "}\n\n");
 
-  tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, "dfdx", "dfdin", &sd, ni, &nm);
-  tangent_and_jacobian(out, ctx, "tangent_outputs", ny, s->outputs, "dydx", "dydin", &sd, ni, &nm);
+  tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, state_name, "dfdx", "dfdin", &sd,
+                       ni, &nm);
+  tangent_and_jacobian(out, ctx, "tangent_outputs", ny, ys, output_name, "dydx", "dydin", &sd, ni,
+                       &nm);
 
   /* ModelStructure: the states, inputs and parameters each unknown reaches in the DAG */
   int nhit = nx > np ? nx : np;
@@ -303,7 +487,7 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   static const int kinds[4] = {SYM_COORD, SYM_SPEED, SYM_INPUT, SYM_PARAM};
   for (int which = 0; which < 2; which++) {
     int ne = which == 0 ? nx : ny;
-    sym_expr** es = which == 0 ? dx : s->outputs;
+    sym_expr** es = which == 0 ? dx : ys;
     for (int i = 0; i < ne; i++) {
       int nd = 0;
       for (int k = 0; k < 4; k++) {
@@ -327,8 +511,10 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   free(w.conds);
   free(cmap);
   free(cdefs);
+  free(cnames);
   free(tdx);
   free(ty);
+  free(ys);
   free(dx);
   if (stats) *stats = st;
   return BASE_OK;

@@ -158,6 +158,10 @@ void sym_jvp(sym_ctx* ctx, int n, sym_expr* const* es, sym_map_fn tangent, void*
 sym_expr* sym_small_truncate(sym_ctx* ctx, sym_expr* e);
 /* replace every intermediate and constant symbol by its definition, recursively */
 sym_expr* sym_expand_interm(sym_ctx* ctx, sym_expr* e);
+/* out[i] = es[i] with every parameter-only part named as a constant (SYM_CONST): a node that
+ * depends on parameters alone, and the parameter-only operands of a sum or product taken
+ * together; through intermediates, sharing the work over the n expressions */
+void sym_hoist_consts(sym_ctx* ctx, int n, sym_expr* const* es, sym_expr** out);
 
 /* ---- numerical evaluation ---- */
 /* values by symbol kind and index: env.v[SYM_COORD][i] is q_i; env.t is time.

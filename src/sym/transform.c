@@ -111,6 +111,74 @@ sym_expr* sym_expand_interm(sym_ctx* ctx, sym_expr* e) {
   return r;
 }
 
+/* ---- parameter-only parts named as constants ---- */
+/* a node that depends on parameters alone becomes a constant; a sum or product with two or more
+ * parameter-only operands (a numeric term or coefficient counted as one) gets them as a single
+ * constant operand: p1 + p2 + x -> P + x, 2*p1*p2*x -> P*x */
+static sym_expr* hoist_rec(sym_ctx* ctx, idmap* memo, sym_expr* e) {
+  if (e->kind == SYM_NUM) return e;
+  sym_expr* r = idmap_get(memo, e->id);
+  if (r) return r;
+  if (ctx->depth > SYM_MAX_DEPTH) return sym_fail(ctx, "expression nested too deeply");
+  ctx->depth++;
+  if (e->kind == SYM_SYMBOL) {
+    r = e;
+    if (e->fn == SYM_INTERM && e->def) {
+      sym_expr* d = hoist_rec(ctx, memo, e->def);
+      if (d != e->def) r = sym_interm(ctx, d);
+    }
+  } else if (e->flags & SYM_F_CONST) {
+    r = sym_const(ctx, e);
+  } else {
+    sym_expr** a = malloc((e->n + 1) * sizeof *a);
+    if (!a) {
+      ctx->depth--;
+      return sym_fail(ctx, "out of memory");
+    }
+    int changed = 0;
+    for (uint32_t i = 0; i < e->n; i++) {
+      a[i] = hoist_rec(ctx, memo, e->args[i]);
+      if (a[i] != e->args[i]) changed = 1;
+    }
+    int nary = e->kind == SYM_ADD || e->kind == SYM_MUL;
+    double unit = e->kind == SYM_ADD ? 0.0 : 1.0;
+    int nconst = 0;
+    for (uint32_t i = 0; nary && i < e->n; i++) nconst += (a[i]->flags & SYM_F_CONST) != 0;
+    if (nary && nconst + (e->num != unit) >= 2) {
+      /* the constant operands first (with the numeric part), then the rest */
+      sym_expr** c = malloc((e->n + 1) * sizeof *c);
+      if (!c) {
+        free(a);
+        ctx->depth--;
+        return sym_fail(ctx, "out of memory");
+      }
+      int nc = 0, nr = 0;
+      if (e->num != unit) c[nc++] = sym_num(ctx, e->num);
+      for (uint32_t i = 0; i < e->n; i++) {
+        if (a[i]->flags & SYM_F_CONST)
+          c[nc++] = a[i];
+        else
+          a[nr++] = a[i];
+      }
+      a[nr++] = sym_const(ctx, e->kind == SYM_ADD ? sym_addn(ctx, nc, c) : sym_muln(ctx, nc, c));
+      r = e->kind == SYM_ADD ? sym_addn(ctx, nr, a) : sym_muln(ctx, nr, a);
+      free(c);
+    } else {
+      r = changed ? rebuild(ctx, e, a) : e;
+    }
+    free(a);
+  }
+  ctx->depth--;
+  idmap_put(memo, e->id, r);
+  return r;
+}
+
+void sym_hoist_consts(sym_ctx* ctx, int n, sym_expr* const* es, sym_expr** out) {
+  idmap memo = {0};
+  for (int i = 0; i < n; i++) out[i] = hoist_rec(ctx, &memo, es[i]);
+  idmap_free(&memo);
+}
+
 /* ---- differentiation ---- */
 typedef struct {
   sym_ctx* ctx;

@@ -18,11 +18,11 @@ MODELS = Path(__file__).resolve().parents[2] / "models"
 
 # model file stem: (adds, multiplies + divides + function calls) as generated today
 CEILINGS = {
-    "satellite": (515, 736),
-    "satellite_small": (444, 573),
-    "car": (414, 569),
-    "chain10": (2765, 3207),
-    "double_pendulum_3d": (82, 125),
+    "satellite": (508, 733),
+    "satellite_small": (433, 567),
+    "car": (386, 537),
+    "chain10": (2761, 3201),
+    "double_pendulum_3d": (76, 107),
     "pendulum": (1, 4),
     "top": (11, 29),
 }

@@ -1,0 +1,83 @@
+"""The generated model.c of every shipped model reads like a hand-written model and does no
+work per step that a parameter change alone decides:
+
+- no statement of the per-step functions (derivatives, outputs, event indicators, tangents)
+  computes a value from parameters and constants alone (those belong in kf_constants);
+- variables are named: x[X_q_theta], p[P_m], in[IN_T], y[Y_angle], c[C_P3], each name an
+  enum constant of its position; kf_derivatives has its kinematics and dynamics sections;
+- `(void)` only for arguments the function does not use;
+- the same model gives the same bytes.
+"""
+
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*/*.xml"))
+FUNCTION = re.compile(r"^(?:KF_RARELY_RUN )?(?:static )?(?:void|int) (\w+)\((.*?)\) \{\n(.*?)^\}",
+                      re.S | re.M)
+STATEMENT = re.compile(r"^\s*(?:const double (z\d+)|(\w+\[\w+\])) = (.*);$")
+CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log", "fabs",
+         "pow", "kf_sign", "fmin", "fmax"}
+
+
+def generate(kanefmu, model, out):
+    r = subprocess.run([str(kanefmu), "eqs", str(model), "-o", str(out)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    return (out / "model.c").read_text()
+
+
+def functions(code):
+    return {m.group(1): (m.group(2), m.group(3)) for m in FUNCTION.finditer(code)}
+
+
+def parameter_only(body):
+    """Statements whose right-hand side reads p[] or c[] (or such values) and nothing else; a
+    number alone (an output that is identically 0) is no computation."""
+    const_temps, found = set(), []
+    for line in body.splitlines():
+        m = STATEMENT.match(line)
+        if not m:
+            continue
+        names = re.findall(r"\b([A-Za-z_]\w*)\b(?!\s*\])", m.group(3))
+        reads = [n for n in names if n not in CALLS and not re.fullmatch(r"[XPCY]_\w+|IN_\w+", n)]
+        if reads and all(n in ("p", "c") or n in const_temps for n in reads):
+            found.append(line.strip())
+            if m.group(1):
+                const_temps.add(m.group(1))
+    return found
+
+
+@pytest.mark.parametrize("model", MODELS, ids=[m.stem for m in MODELS])
+def test_generated_model_c(kanefmu, model, tmp_path):
+    code = generate(kanefmu, model, tmp_path / "a")
+    assert generate(kanefmu, model, tmp_path / "b") == code  # deterministic
+    fns = functions(code)
+    per_step = [f for f in fns if f != "kf_constants" and not f.startswith("kf_jac_")]
+    assert {"kf_derivatives", "kf_outputs", "kf_event_indicators"} <= set(per_step)
+    for f in per_step:
+        assert parameter_only(fns[f][1]) == [], f"{f} computes parameter-only values per step"
+    # named positions: every index into x, p, in, y, c is an enum constant declared in the file
+    enums = set(re.findall(r"^  ((?:X|P|IN|Y|C)_\w+) = \d+,$", code, re.M))
+    for f in per_step + ["kf_constants"]:
+        for arr, idx in re.findall(r"\b(x|p|in|y|c|dx)\[(\w+)\]", fns[f][1]):
+            assert idx in enums or (f, idx) == ("kf_constants", "k"), \
+                f"{f}: {arr}[{idx}] is not a named position"  # (the finiteness loop's c[k])
+    body = fns["kf_derivatives"][1]
+    assert "kinematical equations (Step 2)" in body
+    if "u_" in code:
+        assert "dynamical equations (Step 3)" in body
+    # (void) exactly for the arguments the body does not name
+    for f, (args, fbody) in fns.items():
+        if f.startswith("kf_jac_"):
+            continue
+        for a in re.findall(r"\*?\s*(\w+)(?:,|$)", args):
+            voided = f"(void){a};" in fbody
+            rest = fbody.replace(f"(void){a};", "")
+            used = re.search(rf"(?<![\w.]){a}\b", rest) is not None
+            assert voided != used, f"{f}: argument {a} {'used' if used else 'unused'} " \
+                                   f"{'but' if voided == used and used else 'and'} " \
+                                   f"{'(void)-cast' if voided else 'not (void)-cast'}"
