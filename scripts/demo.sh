@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the shipped example: set up, build kanefmu, generate the satellite FMU,
 # simulate it with fmpy and plot its outputs to out/satellite.png.
-# A stage whose prerequisite is not in the tree yet is reported and the script stops there
-# with status 0; a stage that runs and fails stops it with status 1.
+# Every stage must work: the first that fails stops the script with status 1.
 # KANEFMU_BUILD_DIR picks another build tree than build/.
 set -euo pipefail
 
@@ -17,11 +16,6 @@ exe="$build/src/kanefmu"
 
 step() { printf '\n== %s\n' "$*"; }
 die() { printf 'demo: error: %s\n' "$*" >&2; exit 1; }
-not_yet() {
-  printf 'demo: not there yet: %s\n' "$*"
-  printf 'demo: stopping after the last stage that exists\n'
-  exit 0
-}
 
 step "setup"
 ./scripts/setup.sh || die "scripts/setup.sh failed"
@@ -38,11 +32,7 @@ rm -f "$log"
 echo "demo: built $build/"
 
 step "generate $fmu"
-[[ -x $exe ]] || not_yet "$exe (the kanefmu command)"
-help="$("$exe" --help 2>&1 || true)"
-grep -Eq '(^|[[:space:]])build([[:space:]]|$)' <<<"$help" \
-  || not_yet "the 'build' subcommand ($exe --help does not list it)"
-[[ -f $model ]] || not_yet "the example model $model"
+[[ -x $exe ]] || die "the build wrote no $exe"
 mkdir -p out
 "$exe" build "$model" -o "$fmu" || die "kanefmu build $model failed"
 [[ -f $fmu ]] || die "kanefmu build reported success but wrote no $fmu"
@@ -54,6 +44,7 @@ step "simulate and plot"
   --input "Tclock=where(t < 5, 0.2, where(t < 10, -0.2, 0))" \
   --input "Tcamera=where(t < 5, -0.5, where(t < 10, 0.5, 0))" \
   || die "simulating $fmu failed"
+[[ -s $png ]] || die "simulating $fmu wrote no $png"
 
 echo
 echo "demo: done: $fmu, $png"
