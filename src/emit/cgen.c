@@ -166,16 +166,86 @@ static void reach_rec(sym_expr* e, char* seen, int kind, char* hit) {
   for (uint32_t i = 0; i < e->n; i++) reach_rec(e->args[i], seen, kind, hit);
 }
 
-static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es, const char* array,
-                       target_name_fn target, names* nm, sym_opcount* count) {
+/* labels of DAG nodes by id ("M[2][5]"), appended as comments to the statements computing them */
+typedef struct {
+  char** text;
+  uint32_t cap;
+} labels;
+
+static void note_label(void* ud, base_buf* b, const sym_expr* e) {
+  const labels* lb = ud;
+  if (lb && e->id < lb->cap && lb->text[e->id]) base_buf_printf(b, " /* %s */", lb->text[e->id]);
+}
+
+static void print_tape_notes(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es,
+                             const char* array, target_name_fn target, names* nm,
+                             sym_opcount* count, const labels* lb) {
   char** targets = make_targets(array, n, target, nm);
   sym_tape* t = sym_tape_build(ctx, n, es);
   if (t) {
-    sym_tape_print_c(out, t, (const char* const*)targets, leaf_name, nm, 2);
+    sym_tape_print_c_notes(out, t, (const char* const*)targets, leaf_name, nm, 2,
+                           lb ? note_label : NULL, (void*)lb);
     if (count) *count = sym_tape_count(t);
     sym_tape_free(t);
   }
   free_targets(targets, n);
+}
+
+static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es, const char* array,
+                       target_name_fn target, names* nm, sym_opcount* count) {
+  print_tape_notes(out, ctx, n, es, array, target, nm, count, NULL);
+}
+
+/* "M[6][7]" on the node e (and, for an intermediate, its definition); equal entries are one
+ * node: "M[6][7], M[7][7]" */
+static void set_label(labels* lb, sym_expr* h, const char* fmt, int i, int j) {
+  for (int k = 0; k < 2 && h && h->kind != SYM_NUM; k++, h = h->kind == SYM_SYMBOL ? h->def : NULL) {
+    if (h->id >= lb->cap) continue;
+    base_buf b = {0};
+    if (lb->text[h->id]) base_buf_printf(&b, "%s, ", lb->text[h->id]);
+    base_buf_printf(&b, fmt, i, j);
+    free(lb->text[h->id]);
+    lb->text[h->id] = b.data;
+  }
+}
+
+/* the quantities of Step 3 that equations.txt lists, by the names it gives them: the mass
+ * matrix entries M[i][j] and the force array f[i] (1-based, model order), and the factors L and
+ * 1/D of the solve (rows and columns named by the dofs, in the elimination order), as they
+ * appear in the hoisted equations */
+static labels step3_labels(const mb_system* s) {
+  int n = s->n, ne = n * n + n + n + n * n;
+  sym_expr** e = malloc((size_t)(ne + 1) * sizeof *e);
+  if (!e) return (labels){NULL, 0};
+  int k = 0;
+  for (int i = 0; i < n * n; i++) e[k++] = s->M[i];
+  for (int i = 0; i < n; i++) e[k++] = s->f[i];
+  for (int i = 0; i < n; i++) e[k++] = s->invD ? s->invD[i] : s->f[i];
+  for (int i = 0; i < n * n; i++) e[k++] = s->L ? s->L[i] : s->f[0];
+  sym_hoist_consts(s->ctx, ne, e, e);
+  labels lb = {NULL, sym_node_count(s->ctx) + 1};
+  lb.text = calloc(lb.cap, sizeof *lb.text);
+  if (!lb.text) {
+    free(e);
+    return (labels){NULL, 0};
+  }
+  sym_expr **M = e, **f = e + n * n, **invD = f + n, **L = invD + n;
+  for (int i = 0; i < n; i++)
+    for (int j = i; j < n; j++)
+      if (!sym_is_zero(M[i * n + j])) set_label(&lb, M[i * n + j], "M[%d][%d]", i + 1, j + 1);
+  for (int i = 0; i < n; i++) set_label(&lb, f[i], "f[%d]%.0d", i + 1, 0);
+  for (int i = 0; i < n && s->order && s->invD && s->L; i++) {
+    set_label(&lb, invD[i], "1/D[%d]%.0d", s->order[i] + 1, 0);
+    for (int j = 0; j < i; j++)
+      set_label(&lb, L[i * n + j], "L[%d][%d]", s->order[i] + 1, s->order[j] + 1);
+  }
+  free(e);
+  return lb;
+}
+
+static void free_labels(labels* lb) {
+  for (uint32_t i = 0; lb->text && i < lb->cap; i++) free(lb->text[i]);
+  free(lb->text);
 }
 
 /* the 2n derivative expressions (q', u'), their parameter-only parts named as constants so
@@ -452,7 +522,9 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                        "dynamical ones */\n");
   base_buf_printf(out, "void kf_derivatives(%s, double* dx) {\n", args);
   base_buf_free(&body);
-  print_tape(&body, ctx, nx, dx, "dx", state_name, &nm, &st.derivatives);
+  labels lb = step3_labels(s);
+  print_tape_notes(&body, ctx, nx, dx, "dx", state_name, &nm, &st.derivatives, &lb);
+  free_labels(&lb);
   base_buf sections = {0};
   derivative_sections(&sections, &body, s, &nm);
   put_body(out, dx_args, &sections);

@@ -93,6 +93,7 @@ typedef struct {
   uint32_t n, off;
   double num;
   const sym_expr* sym;
+  const sym_expr* src; /* the first DAG node lowered to it, for sym_tape_print_c_notes */
 } irnode;
 
 typedef struct {
@@ -449,6 +450,7 @@ static void lower_all(ir* g, int nout, sym_expr* const* outs, int32_t* out_ir) {
       sp--;
       int32_t r = lower_node(g, e);
       if (g->ok) g->of_id[e->id] = r;
+      if (g->ok && !g->nd[r].src) g->nd[r].src = e;
     }
     if (g->ok) out_ir[o] = of(g, outs[o]);
   }
@@ -1014,6 +1016,7 @@ typedef struct {
 typedef struct {
   int32_t out; /* output index, -1 for a temporary */
   uint32_t root;
+  const sym_expr* src; /* a temporary: the DAG node it computes, if one does */
 } stmt;
 
 struct sym_tape {
@@ -1578,8 +1581,9 @@ static int schedule(ir* g, sym_tape* t, int nout, const int32_t* out_ir) {
   }
   int o = 0;
   for (uint32_t k = 0; ok && k <= norder; k++) {
-    while (o < nout && out_pos[o] == k) t->st[t->nst++] = (stmt){o++, 0};
-    if (k < norder && temp[order[k]] >= 0) t->st[t->nst++] = (stmt){-1, order[k]};
+    while (o < nout && out_pos[o] == k) t->st[t->nst++] = (stmt){o++, 0, NULL};
+    if (k < norder && temp[order[k]] >= 0)
+      t->st[t->nst++] = (stmt){-1, order[k], g->nd[order[k]].src};
   }
   /* consumers that need a node's sign: function arguments (but fabs, cos), conditions and
    * branches, powers other than squares and cubes, outputs */
@@ -1673,6 +1677,11 @@ int sym_tape_ntemps(const sym_tape* t) { return t->ntemps; }
 
 void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets, sym_name_fn name,
                       void* ud, int indent) {
+  sym_tape_print_c_notes(b, t, targets, name, ud, indent, NULL, NULL);
+}
+
+void sym_tape_print_c_notes(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, sym_note_fn note, void* nud) {
   printer p = {b, t, name, ud};
   int k = 0;
   for (uint32_t s = 0; s < t->nst; s++) {
@@ -1686,7 +1695,9 @@ void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets
       base_buf_printf(b, "out[%d] = ", (int)st->out);
     }
     ct_print(&p, st->root, 0);
-    base_buf_puts(b, ";\n");
+    base_buf_putc(b, ';');
+    if (note && st->out < 0 && st->src) note(nud, b, st->src);
+    base_buf_putc(b, '\n');
   }
 }
 

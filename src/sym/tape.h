@@ -51,6 +51,12 @@ int sym_tape_ntemps(const sym_tape* t);
 void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets, sym_name_fn name,
                       void* ud, int indent);
 
+/* the same, and after each temporary's statement note(nud, b, e) with the DAG node e it computes
+ * (the first one lowered to it: an intermediate's definition, say), which may append a comment */
+typedef void (*sym_note_fn)(void* nud, base_buf* b, const sym_expr* e);
+void sym_tape_print_c_notes(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, sym_note_fn note, void* nud);
+
 /* evaluates the tape numerically (a check that the tape computes what the DAG says) */
 void sym_tape_eval(const sym_tape* t, const sym_env* env, double* out);
 
