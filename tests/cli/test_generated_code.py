@@ -4,7 +4,8 @@ work per step that a parameter change alone decides:
 - no statement of the per-step functions (derivatives, outputs, event indicators, tangents)
   computes a value from parameters and constants alone (those belong in kf_constants);
 - variables are named: x[X_q_theta], p[P_m], in[IN_T], y[Y_angle], c[C_P3], each name an
-  enum constant of its position; kf_derivatives has its kinematics and dynamics sections;
+  enum constant of its position; kf_derivatives has its kinematics and dynamics sections and
+  marks M[i][j], f[i], 1/D[i] as equations.txt names them;
 - `(void)` only for arguments the function does not use;
 - the same model gives the same bytes.
 """
@@ -70,6 +71,11 @@ def test_generated_model_c(kanefmu, model, tmp_path):
     assert "kinematical equations (Step 2)" in body
     if "u_" in code:
         assert "dynamical equations (Step 3)" in body
+        # Step 3's quantities named as equations.txt names them (here the force array; the
+        # mass matrix and its factors wherever they take a statement of their own)
+        assert re.search(r"; /\* (?:[^*]*, )?f\[\d+\]", body)
+    if model.stem in ("satellite", "car", "chain10"):
+        assert re.search(r"; /\* M\[\d+\]\[\d+\]", body) and "/* 1/D[" in body
     # (void) exactly for the arguments the body does not name
     for f, (args, fbody) in fns.items():
         if f.startswith("kf_jac_"):
