@@ -18,12 +18,14 @@ typedef struct {
   const char* const* cnames; /* position in c[] -> the constant's name */
 } names;
 
+static int is_ident_char(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+}
+
 static int is_identifier(const char* s) {
-  if (!s || !((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || *s == '_')) return 0;
+  if (!s || !*s || (*s >= '0' && *s <= '9')) return 0;
   for (; *s; s++)
-    if (!((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || (*s >= '0' && *s <= '9') ||
-          *s == '_'))
-      return 0;
+    if (!is_ident_char(*s)) return 0;
   return 1;
 }
 
@@ -316,13 +318,8 @@ static void c_string(base_buf* out, const char* s) {
 /* whether the C text names `id` as a whole identifier */
 static int mentions(const char* text, const char* id) {
   size_t n = strlen(id);
-  for (const char* p = text ? strstr(text, id) : NULL; p; p = strstr(p + 1, id)) {
-    int before = p > text && (is_identifier((char[]){p[-1], 0}) || (p[-1] >= '0' && p[-1] <= '9'));
-    char after = p[n];
-    int cont = (after >= 'a' && after <= 'z') || (after >= 'A' && after <= 'Z') ||
-               (after >= '0' && after <= '9') || after == '_';
-    if (!before && !cont) return 1;
-  }
+  for (const char* p = text ? strstr(text, id) : NULL; p; p = strstr(p + 1, id))
+    if (!(p > text && is_ident_char(p[-1])) && !is_ident_char(p[n])) return 1;
   return 0;
 }
 
