@@ -222,7 +222,8 @@ int main(int argc, char** argv) {
   }
   const char* cmd = argv[1];
   if (!strcmp(cmd, "--version")) {
-    printf("kanefmu %s\ntemplates: %s\n", KANEFMU_VERSION, fmu_templates_dir(NULL) ? fmu_templates_dir(NULL) : "(not found)");
+    const char* templates = fmu_templates_dir(NULL);
+    printf("kanefmu %s\ntemplates: %s\n", KANEFMU_VERSION, templates ? templates : "(not found)");
     return 0;
   }
   if (!strcmp(cmd, "--help") || !strcmp(cmd, "-h") || !strcmp(cmd, "help")) {

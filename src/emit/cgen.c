@@ -201,7 +201,8 @@ static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es, 
 /* "M[6][7]" on the node e (and, for an intermediate, its definition); equal entries are one
  * node: "M[6][7], M[7][7]" */
 static void set_label(labels* lb, sym_expr* h, const char* fmt, int i, int j) {
-  for (int k = 0; k < 2 && h && h->kind != SYM_NUM; k++, h = h->kind == SYM_SYMBOL ? h->def : NULL) {
+  for (int k = 0; k < 2 && h && h->kind != SYM_NUM;
+       k++, h = h->kind == SYM_SYMBOL ? h->def : NULL) {
     if (h->id >= lb->cap) continue;
     base_buf b = {0};
     if (lb->text[h->id]) base_buf_printf(&b, "%s, ", lb->text[h->id]);
@@ -282,8 +283,9 @@ static void derivative_sections(base_buf* out, const base_buf* body, const mb_sy
   }
   split++;
   base_buf_printf(out, "%.*s", (int)(split - text), text);
-  base_buf_puts(out, "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
-                     "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
+  base_buf_puts(out,
+                "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
+                "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
   for (int i = 0; i < s->n; i++) base_buf_printf(out, " %d", s->order[i] + 1);
   base_buf_puts(out, ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
   base_buf_puts(out, split);
