@@ -97,7 +97,7 @@ static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es,
 /* the 2n derivative expressions (q', u') */
 static sym_expr** derivative_exprs(const mb_system* s) {
   sym_expr** d = malloc((size_t)(2 * s->n + 1) * sizeof *d);
-  for (int i = 0; i < s->n; i++) {
+  for (int i = 0; d && i < s->n; i++) {
     d[i] = s->qdot[i];
     d[s->n + i] = s->udot[i];
   }
@@ -106,7 +106,9 @@ static sym_expr** derivative_exprs(const mb_system* s) {
 
 sym_opcount emit_count_derivatives(const mb_system* s) {
   sym_expr** d = derivative_exprs(s);
-  sym_opcount c = sym_count(s->ctx, 2 * s->n, d);
+  sym_opcount c;
+  memset(&c, 0, sizeof c);
+  if (d) c = sym_count(s->ctx, 2 * s->n, d);
   free(d);
   return c;
 }
@@ -167,6 +169,10 @@ static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname,
                                  sym_expr* const* es, const char* jx, const char* ju,
                                  const seeds* sd, int ni, names* nm, sym_opcount* count) {
   sym_expr** d = malloc((size_t)(ne + 1) * sizeof *d);
+  if (!d) {
+    out->failed = 1; /* reported by emit_model_body */
+    return;
+  }
   sym_jvp(ctx, ne, es, seed_of, (void*)sd, d);
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
   base_buf_printf(out, "KF_RARELY_RUN static void %s(%s, const double* s, double* ds) {\n", fname,
@@ -235,10 +241,18 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   int* cmap = calloc((size_t)nconst_sym + 1, sizeof *cmap);
   /* constants in order of their index, which is an order in which each depends on earlier ones */
   sym_expr** cdefs = malloc((size_t)(w.nconsts + 1) * sizeof *cdefs);
+  char* used = calloc((size_t)nconst_sym + 1, 1);
+  sym_expr** all = malloc((size_t)(nconst_sym + 1) * sizeof *all);
+  double* v = calloc((size_t)(nx + np + ni + 1), sizeof *v);
+  if (!cmap || !cdefs || !used || !all || !v) {
+    free(cmap), free(cdefs), free(used), free(all), free(v);
+    free(w.seen), free(w.consts), free(w.conds);
+    free(dx), free(tdx), free(ty);
+    return base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
+                      "cannot write the generated C: %s", base_oom_message());
+  }
   {
-    char* used = calloc((size_t)nconst_sym + 1, 1);
     for (int k = 0; k < w.nconsts; k++) used[w.consts[k]->index] = 1;
-    sym_expr** all = malloc((size_t)(nconst_sym + 1) * sizeof *all);
     sym_symbols_of_kind(ctx, SYM_CONST, all, nconst_sym);
     int nc = 0;
     for (int k = 0; k < nconst_sym; k++) {
@@ -272,7 +286,6 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_puts(out, "const char kf_model_name[] = ");
   c_string(out, m->name);
   base_buf_puts(out, ";\n");
-  double* v = calloc((size_t)(nx + np + ni + 1), sizeof *v);
   for (int i = 0; i < n; i++) {
     v[i] = m->q_start ? m->q_start[i] : 0.0;
     v[n + i] = m->u_start ? m->u_start[i] : 0.0;
