@@ -97,25 +97,32 @@ static base_loc attr_loc(const conv* c, const xmlNode* el, const char* name) {
   return el_loc(c, el);
 }
 
+/* an error (counted: it stops the conversion) or a warning at l */
+static void report(conv* c, int is_warning, base_loc l, const char* fmt, va_list ap) {
+  char msg[512];
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  if (is_warning) {
+    base_warning(c->d, l, "%s", msg);
+  } else {
+    base_error(c->d, BASE_ERR_INPUT, l, "%s", msg);
+    c->nerr++;
+  }
+}
+
 static void err(conv* c, base_loc l, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
 static void err(conv* c, base_loc l, const char* fmt, ...) {
-  char msg[512];
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(msg, sizeof msg, fmt, ap);
+  report(c, 0, l, fmt, ap);
   va_end(ap);
-  base_error(c->d, BASE_ERR_INPUT, l, "%s", msg);
-  c->nerr++;
 }
 
 static void warn(conv* c, base_loc l, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
 static void warn(conv* c, base_loc l, const char* fmt, ...) {
-  char msg[512];
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(msg, sizeof msg, fmt, ap);
+  report(c, 1, l, fmt, ap);
   va_end(ap);
-  base_warning(c->d, l, "%s", msg);
 }
 
 /* ---- the tree ---- */

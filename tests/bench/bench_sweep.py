@@ -3,9 +3,10 @@
 processes against the serial loop in this process, the same cases side by side, checked equal.
 
     .venv/bin/python tests/bench/bench_sweep.py [--kanefmu build/src/kanefmu] [--cases 200]
+        [--stop-time 5] [--step-size 0.01]
 
-The case: the spacecraft (models/satellite/satellite.xml) for 5 s at 10 ms communication steps
-with varied boom stiffness and damping, clock and camera start angles. The cluster's start-up is
+The case: the spacecraft (models/satellite/satellite.xml) from random clock and camera start
+angles, for --stop-time at --step-size communication steps. The cluster's start-up is
 timed apart from the study (a real cluster is up before the study). The machine is shared: the
 load average is printed before and after. Writes tests/bench/results/sweep.json.
 """
@@ -35,6 +36,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--kanefmu", default=os.path.join(ROOT, "build", "src", "kanefmu"))
     ap.add_argument("--cases", type=int, default=200)
+    ap.add_argument("--stop-time", type=float, default=5.0)
+    ap.add_argument("--step-size", type=float, default=0.01)
     a = ap.parse_args()
     gs = git_state(a.kanefmu)
     print_git_state(gs)
@@ -45,9 +48,10 @@ def main():
     rng = np.random.default_rng(1)
     cases = [{"q_C": rng.uniform(-1, 1), "q_D": rng.uniform(-1, 1)} for _ in range(a.cases)]
     print("load before", load(), flush=True)
-    res = {"git": gs, "cases": a.cases, "stop_time": 5.0, "step_size": 0.01, "load_before": load()}
+    T, h = a.stop_time, a.step_size
+    res = {"git": gs, "cases": a.cases, "stop_time": T, "step_size": h, "load_before": load()}
     t0 = time.perf_counter()
-    serial = sweep.run_sweep(fmu, cases, 5.0, 0.01)
+    serial = sweep.run_sweep(fmu, cases, T, h)
     res["serial_s"] = time.perf_counter() - t0
     from dask.distributed import Client, LocalCluster
     for n in (1, 2):
@@ -56,7 +60,7 @@ def main():
         client = Client(cluster)
         up = time.perf_counter() - t0
         t0 = time.perf_counter()
-        rows = sweep.run_sweep(fmu, cases, 5.0, 0.01, scheduler=cluster.scheduler_address)
+        rows = sweep.run_sweep(fmu, cases, T, h, scheduler=cluster.scheduler_address)
         res[f"cluster{n}_s"] = time.perf_counter() - t0
         res[f"cluster{n}_startup_s"] = up
         client.close()
@@ -72,7 +76,8 @@ def main():
         if k != "git":
             print(f"{k}: {v}")
     os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
-    with open(os.path.join(HERE, "results", "sweep.json"), "w") as f:
+    name = "sweep.json" if (T, h) == (5.0, 0.01) else f"sweep_T{T:g}_h{h:g}.json"
+    with open(os.path.join(HERE, "results", name), "w") as f:
         json.dump(res, f, indent=1)
 
 
