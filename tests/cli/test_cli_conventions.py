@@ -160,3 +160,16 @@ def test_a_signal_during_the_compile_leaves_nothing(kanefmu, repo_root, tmp_path
     assert list(tmp.iterdir()) == [] and list(out.iterdir()) == []
     time.sleep(0.2)
     assert _compiler_pids(tmp) == []
+
+
+def test_a_long_compile_says_what_it_is_doing(kanefmu, repo_root, tmp_path):
+    """A compiler that takes more than 10 s (here a wrapper that waits 11 s first): the build says
+    it is still compiling, without -v too."""
+    cc = tmp_path / "slow-cc"
+    cc.write_text('#!/bin/sh\nsleep 11\nexec cc "$@"\n')
+    cc.chmod(0o755)
+    env = dict(os.environ, CC=str(cc))
+    r = subprocess.run([str(kanefmu), "build", str(repo_root / PENDULUM), "-o", str(tmp_path / "p.fmu")],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "kanefmu: still compiling the generated C" in r.stderr, r.stderr
