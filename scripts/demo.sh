@@ -3,8 +3,16 @@
 # simulate it with fmpy and plot its outputs to out/satellite.png.
 # A stage whose prerequisite is not in the tree yet is reported and the script stops there
 # with status 0; a stage that runs and fails stops it with status 1.
-# KANEFMU_BUILD_DIR picks another build tree than build/.
+# KANEFMU_BUILD_DIR picks another build tree than build/. With --view it also writes
+# out/satellite.html, the slew animated (scripts/view.py), from an FMU with pose outputs.
 set -euo pipefail
+view=0
+for a in "$@"; do
+  case "$a" in
+    --view) view=1 ;;
+    *) printf 'usage: scripts/demo.sh [--view]\n' >&2; exit 2 ;;
+  esac
+done
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -56,6 +64,17 @@ step "simulate and plot"
   --group "attitude=phi,theta,psi" --group "joint angles=clock_angle,camera_angle" \
   --group "rates=clock_rate,camera_rate,wx,wy,wz" --group "boom=boom_E,boom_F" \
   || die "simulating $fmu failed"
+
+if ((view)); then
+  step "animate"
+  "$exe" build "$model" -o out/satellite_view.fmu --pose-outputs -q \
+    || die "kanefmu build --pose-outputs failed"
+  .venv/bin/python scripts/view.py out/satellite_view.fmu -o out/satellite.html --stop-time 30 \
+    --input "Tclock=where(t < 5, 0.2, where(t < 10, -0.2, 0))" \
+    --input "Tcamera=where(t < 5, -0.5, where(t < 10, 0.5, 0))" \
+    || die "animating $model failed"
+  png="$png, out/satellite.html"
+fi
 
 echo
 echo "demo: done: $fmu, $png"
