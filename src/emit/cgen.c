@@ -70,21 +70,27 @@ static void reach_rec(sym_expr* e, char* seen, int kind, char* hit) {
   for (uint32_t i = 0; i < e->n; i++) reach_rec(e->args[i], seen, kind, hit);
 }
 
+/* the tape of es as statements; a tape that cannot be built (out of memory) marks out failed,
+ * never leaves an empty function body behind */
 static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es,
                        const char* target_fmt, int offset, names* nm, sym_opcount* count) {
-  char** targets = malloc((size_t)(n ? n : 1) * sizeof *targets);
-  for (int i = 0; i < n; i++) {
+  char** targets = calloc((size_t)(n ? n : 1), sizeof *targets);
+  int ok = targets != NULL;
+  for (int i = 0; ok && i < n; i++) {
     char buf[64];
     snprintf(buf, sizeof buf, target_fmt, i + offset);
     targets[i] = strdup(buf);
+    ok = targets[i] != NULL;
   }
-  sym_tape* t = sym_tape_build(ctx, n, es);
+  sym_tape* t = ok ? sym_tape_build(ctx, n, es) : NULL;
   if (t) {
     sym_tape_print_c(out, t, (const char* const*)targets, leaf_name, nm, 2);
     if (count) *count = sym_tape_count(t);
     sym_tape_free(t);
+  } else {
+    out->failed = 1;
   }
-  for (int i = 0; i < n; i++) free(targets[i]);
+  for (int i = 0; targets && i < n; i++) free(targets[i]);
   free(targets);
 }
 
@@ -113,6 +119,16 @@ static void print_doubles(base_buf* out, const char* decl, int n, const double* 
     base_buf_double(out, v[i]);
   }
   base_buf_puts(out, "};\n");
+}
+
+/* text inside a C block comment: "*" "/" would end it (and what follows would be compiled), so
+ * it is written "*\/"; control characters become '?' */
+static void comment_text(base_buf* out, const char* s) {
+  for (; *s; s++) {
+    unsigned char ch = (unsigned char)*s;
+    base_buf_putc(out, ch < 0x20 || ch == 0x7f ? '?' : (char)ch);
+    if (ch == '*' && s[1] == '/') base_buf_putc(out, '\\');
+  }
 }
 
 static void c_string(base_buf* out, const char* s) {
@@ -149,14 +165,14 @@ static sym_expr* seed_of(void* ud, sym_ctx* ctx, sym_expr* sym) {
  * Jacobian element, the code stays proportional to the model's own. */
 static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname, int ne,
                                  sym_expr* const* es, const char* jx, const char* ju,
-                                 const seeds* sd, int ni, names* nm) {
+                                 const seeds* sd, int ni, names* nm, sym_opcount* count) {
   sym_expr** d = malloc((size_t)(ne + 1) * sizeof *d);
   sym_jvp(ctx, ne, es, seed_of, (void*)sd, d);
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
   base_buf_printf(out, "KF_RARELY_RUN static void %s(%s, const double* s, double* ds) {\n", fname,
                   args);
   base_buf_puts(out, "  (void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;\n  (void)ds;\n");
-  print_tape(out, ctx, ne, d, "ds[%d]", 0, nm, NULL);
+  print_tape(out, ctx, ne, d, "ds[%d]", 0, nm, count);
   base_buf_puts(out, "}\n\n");
   int nv = sd->nx + ni;
   base_buf_printf(out,
@@ -184,6 +200,13 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   seeds sd = {n, nx};
   sym_expr** tdx = malloc((size_t)(nx + 1) * sizeof *tdx);
   sym_expr** ty = malloc((size_t)(ny + 1) * sizeof *ty);
+  if (!dx || !tdx || !ty) {
+    free(dx);
+    free(tdx);
+    free(ty);
+    return base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
+                      "cannot write the generated C: %s", base_oom_message());
+  }
   sym_jvp(ctx, nx, dx, seed_of, &sd, tdx);
   sym_jvp(ctx, ny, s->outputs, seed_of, &sd, ty);
   if (sym_error(ctx)) {
@@ -194,6 +217,16 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   /* constants and event indicators reachable from everything emitted */
   uint32_t cap = sym_node_count(ctx) + 1;
   walk w = {calloc(cap, 1), malloc(cap * sizeof(sym_expr*)), 0, malloc(cap * sizeof(sym_expr*)), 0};
+  if (!w.seen || !w.consts || !w.conds) {
+    free(w.seen);
+    free(w.consts);
+    free(w.conds);
+    free(dx);
+    free(tdx);
+    free(ty);
+    return base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
+                      "cannot write the generated C: %s", base_oom_message());
+  }
   for (int i = 0; i < nx; i++) walk_rec(&w, dx[i]);
   for (int i = 0; i < ny; i++) walk_rec(&w, s->outputs[i]);
   for (int i = 0; i < nx; i++) walk_rec(&w, tdx[i]);
@@ -289,11 +322,13 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_printf(out, "void kf_event_indicators(%s, double* z) {\n", args);
   unused(out, voids);
   base_buf_puts(out, "  (void)z;\n");
-  print_tape(out, ctx, st.nz, w.conds, "z[%d]", 0, &nm, NULL);
+  print_tape(out, ctx, st.nz, w.conds, "z[%d]", 0, &nm, &st.events);
   base_buf_puts(out, "}\n\n");
 
-  tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, "dfdx", "dfdin", &sd, ni, &nm);
-  tangent_and_jacobian(out, ctx, "tangent_outputs", ny, s->outputs, "dydx", "dydin", &sd, ni, &nm);
+  tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, "dfdx", "dfdin", &sd, ni, &nm,
+                       &st.tangent_derivatives);
+  tangent_and_jacobian(out, ctx, "tangent_outputs", ny, s->outputs, "dydx", "dydin", &sd, ni, &nm,
+                       &st.tangent_outputs);
 
   /* ModelStructure: the states, inputs and parameters each unknown reaches in the DAG */
   int nhit = nx > np ? nx : np;
@@ -301,7 +336,7 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   char* hit = calloc((size_t)nhit + 1, 1);
   int* deps = malloc((size_t)(nx + ni + np + 1) * sizeof *deps);
   static const int kinds[4] = {SYM_COORD, SYM_SPEED, SYM_INPUT, SYM_PARAM};
-  for (int which = 0; which < 2; which++) {
+  for (int which = 0; which < 2 && hit && deps; which++) {
     int ne = which == 0 ? nx : ny;
     sym_expr** es = which == 0 ? dx : s->outputs;
     for (int i = 0; i < ne; i++) {
@@ -331,6 +366,9 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   free(ty);
   free(dx);
   if (stats) *stats = st;
+  if (out->failed || !hit || !deps)
+    return base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
+                      "cannot write the generated C: %s", base_oom_message());
   return BASE_OK;
 }
 
@@ -343,16 +381,23 @@ base_code emit_model_c(base_buf* out, base_diags* diags, const mb_system* s, emi
     return rc;
   }
   emit_guid(guid, body.data, body.len);
-  base_buf_printf(out,
-                  "/* model.c -- equations of motion of the model '%s' (%s),\n"
-                  " * generated by %s with Sayers' vector/dyadic formalism on Kane's method.\n"
-                  " * Implements templates/kf_model.h. Do not edit: regenerate from the model. */\n",
-                  s->model->name, s->model->file ? s->model->file : "?", t->generation_tool);
+  base_buf_puts(out, "/* model.c -- equations of motion of the model '");
+  comment_text(out, s->model->name);
+  base_buf_puts(out, "' (");
+  comment_text(out, s->model->file ? s->model->file : "?");
+  base_buf_puts(out, "),\n * generated by ");
+  comment_text(out, t->generation_tool);
+  base_buf_puts(out,
+                " with Sayers' vector/dyadic formalism on Kane's method.\n"
+                " * Implements templates/kf_model.h. Do not edit: regenerate from the model. */\n");
   base_buf_puts(out, "const char kf_guid[] = \"");
   base_buf_puts(out, guid);
   base_buf_puts(out, "\";\n");
   base_buf_puts(out, body.data);
   base_buf_free(&body);
+  if (out->failed)
+    return base_error(diags, BASE_ERR_MEMORY, (base_loc){s->model->file, 0, 0},
+                      "cannot write the generated C: %s", base_oom_message());
   return BASE_OK;
 }
 

@@ -9,7 +9,7 @@
 
 #include <libxml/xmlwriter.h>
 
-#include "../../templates/kf_runtime_info.h"
+#include "kf_runtime_info.h"
 
 void emit_guid(char out[39], const void* data, size_t n) {
   /* two independent 64-bit hashes make the 128 bits */
@@ -312,5 +312,8 @@ base_code emit_modeldesc_write_sources(base_buf* out, base_diags* diags, const e
   }
   base_buf_puts(out, (const char*)xmlBufferContent(xb));
   xmlBufferFree(xb);
+  if (out->failed)
+    return base_error(diags, BASE_ERR_MEMORY, nowhere, "modelDescription.xml: %s",
+                      base_oom_message());
   return BASE_OK;
 }

@@ -149,9 +149,6 @@ void mdl_sym3_eig(double lam[3], const double a[6]);
 /* ---- the embedded schema (schema.c): the text of kanefmu-model.xsd ---- */
 /* returns a malloc'd copy of the embedded XSD text */
 char* mdl_schema_text(void);
-/* the schema text from dir/kanefmu-model.xsd when readable, else the embedded copy (read.c uses
- * KANEFMU_SCHEMA_DIR, so an installed binary away from the source tree falls back) */
-char* mdl_schema_load(const char* dir);
 
 /* ---- the model-wide name table (check.c) ---- */
 typedef enum {
@@ -224,6 +221,11 @@ typedef struct {
 /* resolves every name of e, types every node and checks the result has type `want`; `start` is
  * where the expression begins. Returns 0, or -1 after reporting one error. */
 int mdl_check_expr(mdl_reader* rd, mdl_ast* e, base_loc start, mdl_type want, const mdl_cx* cx);
+/* n constant values (a position, the inertia): each must evaluate to a finite number; the first
+ * that does not is an error at its place, named by `parts` ("x", "y", "z" or "Ixx", ...).
+ * Returns 0 when all are finite. */
+int mdl_check_finite(mdl_reader* rd, mdl_ast* const* e, int n, const char* what,
+                     const char* const* parts);
 /* the body whose axes are parallel to b's: climbs while joints have no rotation (-1 = N) */
 int mdl_frame_root(const mdl_model* m, int b);
 

@@ -1,11 +1,12 @@
 /* sym/vec: vectors and dyadics over a frame tree, direction cosines through the tree */
 #include "sym/vec.h"
 
+#include "sym/internal.h"
+
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define VEC_MAX_FRAMES 4096
 
 typedef struct {
   int a, b; /* frame ids, -1 = empty */
@@ -15,11 +16,9 @@ typedef struct {
 struct vec_sys {
   sym_ctx* ctx;
   base_arena arena;
-  vec_frame* frames[VEC_MAX_FRAMES];
-  int nframes;
+  int nframes; /* frames are in the arena; ids count them */
   cos_entry* cache;
   int cache_cap, cache_n;
-  int interm_cosines;
   char err[160];
 };
 
@@ -27,7 +26,6 @@ vec_sys* vec_sys_new(sym_ctx* ctx) {
   vec_sys* s = calloc(1, sizeof *s);
   if (!s) return NULL;
   s->ctx = ctx;
-  s->interm_cosines = 1;
   base_arena_init(&s->arena);
   return s;
 }
@@ -35,21 +33,30 @@ vec_sys* vec_sys_new(sym_ctx* ctx) {
 void vec_sys_free(vec_sys* s) {
   if (!s) return;
   base_arena_free(&s->arena);
-  free(s->cache);
+  base_free_counted(s->cache, (size_t)s->cache_cap, sizeof *s->cache);
   free(s);
 }
 
-sym_ctx* vec_ctx(const vec_sys* s) { return s->ctx; }
 const char* vec_error(const vec_sys* s) { return s->err[0] ? s->err : NULL; }
-void vec_set_interm_cosines(vec_sys* s, int on) { s->interm_cosines = on; }
 
 static void vfail(vec_sys* s, const char* msg) {
   if (!s->err[0]) snprintf(s->err, sizeof s->err, "%s", msg);
 }
 
+/* an allocation failed: the system keeps the error (vec_error), the caller's stage reports it */
+static sym_vec vec_oom(vec_sys* s) {
+  vfail(s, base_oom_message());
+  return vec_zero();
+}
+
+static sym_expr* vec_oom_scalar(vec_sys* s) {
+  vfail(s, base_oom_message());
+  return sym_fail(s->ctx, base_oom_message());
+}
+
 static const vec_frame* add_frame(vec_sys* s, const char* name, const vec_frame* parent,
                                   sym_expr* const R[9]) {
-  if (s->nframes >= VEC_MAX_FRAMES) {
+  if (s->nframes == INT_MAX) {
     vfail(s, "too many frames");
     return NULL;
   }
@@ -58,7 +65,10 @@ static const vec_frame* add_frame(vec_sys* s, const char* name, const vec_frame*
     return NULL;
   }
   vec_frame* f = base_arena_alloc(&s->arena, sizeof *f);
-  if (!f) return NULL;
+  if (!f) {
+    vfail(s, base_oom_message());
+    return NULL;
+  }
   f->id = s->nframes;
   f->name = base_arena_strdup(&s->arena, name);
   f->parent = parent;
@@ -66,7 +76,7 @@ static const vec_frame* add_frame(vec_sys* s, const char* name, const vec_frame*
   f->sys = s;
   for (int k = 0; k < 9; k++)
     f->R[k] = R ? R[k] : (k % 4 == 0 ? sym_one(s->ctx) : sym_zero(s->ctx));
-  s->frames[s->nframes++] = f;
+  s->nframes++;
   return f;
 }
 
@@ -85,8 +95,11 @@ const vec_frame* vec_frame_new(vec_sys* s, const char* name, const vec_frame* pa
 static cos_entry* cache_slot(vec_sys* s, int a, int b, int create) {
   if (create && 2 * (s->cache_n + 1) > s->cache_cap) {
     int cap = s->cache_cap ? 2 * s->cache_cap : 256;
-    cos_entry* c = malloc((size_t)cap * sizeof *c);
-    if (!c) return NULL;
+    cos_entry* c = base_calloc_counted((size_t)cap, sizeof *c);
+    if (!c) {
+      vfail(s, base_oom_message());
+      return NULL;
+    }
     for (int i = 0; i < cap; i++) c[i].a = -1;
     for (int i = 0; i < s->cache_cap; i++) {
       if (s->cache[i].a < 0) continue;
@@ -94,7 +107,7 @@ static cos_entry* cache_slot(vec_sys* s, int a, int b, int create) {
       while (c[h].a >= 0) h = (h + 1) & (unsigned)(cap - 1);
       c[h] = s->cache[i];
     }
-    free(s->cache);
+    base_free_counted(s->cache, (size_t)s->cache_cap, sizeof *s->cache);
     s->cache = c;
     s->cache_cap = cap;
   }
@@ -115,7 +128,7 @@ static void cos_matrix(vec_sys* s, const vec_frame* a, const vec_frame* b, sym_e
 
 static sym_expr* compose(vec_sys* s, sym_expr* x) {
   /* a composed cosine (a sum of products) is named once and shared */
-  if (s->interm_cosines && x->kind == SYM_ADD) return sym_interm(s->ctx, x);
+  if (x->kind == SYM_ADD) return sym_interm(s->ctx, x);
   return x;
 }
 
@@ -194,7 +207,7 @@ static sym_vec vec_make(vec_sys* s, vec_term* tmp, int n) {
   sym_vec v = {0, NULL};
   if (!w) return v;
   vec_term* st = base_arena_alloc(&s->arena, (size_t)w * sizeof *st);
-  if (!st) return v;
+  if (!st) return vec_oom(s);
   memcpy(st, tmp, (size_t)w * sizeof *st);
   v.n = w;
   v.t = st;
@@ -223,7 +236,7 @@ sym_vec vec_add(vec_sys* s, sym_vec a, sym_vec b) {
   if (!a.n) return b;
   if (!b.n) return a;
   vec_term* t = malloc((size_t)(a.n + b.n) * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   memcpy(t, a.t, (size_t)a.n * sizeof *t);
   memcpy(t + a.n, b.t, (size_t)b.n * sizeof *t);
   sym_vec r = vec_make(s, t, a.n + b.n);
@@ -235,7 +248,7 @@ sym_vec vec_scale(vec_sys* s, sym_expr* k, sym_vec v) {
   if (sym_is_one(k)) return v;
   if (!v.n) return v;
   vec_term* t = malloc((size_t)v.n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   for (int i = 0; i < v.n; i++) t[i] = (vec_term){sym_mul(s->ctx, k, v.t[i].c), v.t[i].f, v.t[i].i};
   sym_vec r = vec_make(s, t, v.n);
   free(t);
@@ -250,7 +263,7 @@ sym_expr* vec_dot(vec_sys* s, sym_vec a, sym_vec b) {
   int n = a.n * b.n;
   if (!n) return sym_zero(c);
   sym_expr** t = malloc((size_t)n * sizeof *t);
-  if (!t) return sym_zero(c);
+  if (!t) return vec_oom_scalar(s);
   int m = 0;
   for (int i = 0; i < a.n; i++)
     for (int j = 0; j < b.n; j++) {
@@ -269,7 +282,7 @@ sym_vec vec_cross(vec_sys* s, sym_vec a, sym_vec b) {
   int cap = 3 * a.n * b.n;
   if (!cap) return vec_zero();
   vec_term* t = malloc((size_t)cap * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int p = 0; p < a.n; p++)
     for (int q = 0; q < b.n; q++) {
@@ -296,7 +309,7 @@ sym_vec vec_cross(vec_sys* s, sym_vec a, sym_vec b) {
 sym_vec vec_express(vec_sys* s, sym_vec v, const vec_frame* f) {
   if (!v.n) return v;
   vec_term* t = malloc((size_t)(3 * v.n) * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int p = 0; p < v.n; p++) {
     if (v.t[p].f == f) {
@@ -321,7 +334,7 @@ sym_expr* vec_comp(vec_sys* s, sym_vec v, const vec_frame* f, int i) {
 sym_vec vec_map(vec_sys* s, sym_vec v, vec_coef_fn fn, void* ud) {
   if (!v.n) return v;
   vec_term* t = malloc((size_t)v.n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   for (int i = 0; i < v.n; i++) t[i] = (vec_term){fn(ud, s->ctx, v.t[i].c), v.t[i].f, v.t[i].i};
   sym_vec r = vec_make(s, t, v.n);
   free(t);
@@ -334,21 +347,6 @@ static sym_expr* interm_coef(void* ud, sym_ctx* c, sym_expr* e) {
 }
 
 sym_vec vec_interm(vec_sys* s, sym_vec v) { return vec_map(s, v, interm_coef, NULL); }
-
-sym_vec vec_dt(vec_sys* s, sym_vec v, sym_dsym_fn dsym, void* ud, vec_omega_fn omega,
-               void* oud) {
-  sym_vec r = vec_zero();
-  for (int k = 0; k < v.n; k++) {
-    const vec_term* t = &v.t[k];
-    vec_term d = {sym_dt(s->ctx, t->c, dsym, ud), t->f, t->i};
-    r = vec_add(s, r, vec_make(s, &d, 1));
-    if (t->f->parent) {
-      sym_vec w = omega(oud, t->f);
-      r = vec_add(s, r, vec_scale(s, t->c, vec_cross(s, w, vec_unit(s, t->f, t->i))));
-    }
-  }
-  return r;
-}
 
 /* ---- dyadics ---- */
 static int cmp_dterm(const void* x, const void* y) {
@@ -370,7 +368,10 @@ static sym_dyad dyad_make(vec_sys* s, dyad_term* tmp, int n) {
   sym_dyad d = {0, NULL};
   if (!w) return d;
   dyad_term* st = base_arena_alloc(&s->arena, (size_t)w * sizeof *st);
-  if (!st) return d;
+  if (!st) {
+    vfail(s, base_oom_message());
+    return d;
+  }
   memcpy(st, tmp, (size_t)w * sizeof *st);
   d.n = w;
   d.t = st;
@@ -398,7 +399,10 @@ sym_dyad dyad_outer(vec_sys* s, sym_vec a, sym_vec b) {
   int n = a.n * b.n;
   if (!n) return dyad_zero();
   dyad_term* t = malloc((size_t)n * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   int m = 0;
   for (int i = 0; i < a.n; i++)
     for (int j = 0; j < b.n; j++)
@@ -413,7 +417,10 @@ sym_dyad dyad_add(vec_sys* s, sym_dyad a, sym_dyad b) {
   if (!a.n) return b;
   if (!b.n) return a;
   dyad_term* t = malloc((size_t)(a.n + b.n) * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   memcpy(t, a.t, (size_t)a.n * sizeof *t);
   memcpy(t + a.n, b.t, (size_t)b.n * sizeof *t);
   sym_dyad d = dyad_make(s, t, a.n + b.n);
@@ -424,7 +431,10 @@ sym_dyad dyad_add(vec_sys* s, sym_dyad a, sym_dyad b) {
 sym_dyad dyad_scale(vec_sys* s, sym_expr* k, sym_dyad d) {
   if (!d.n || sym_is_one(k)) return d;
   dyad_term* t = malloc((size_t)d.n * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   for (int i = 0; i < d.n; i++) {
     t[i] = d.t[i];
     t[i].c = sym_mul(s->ctx, k, d.t[i].c);
@@ -438,7 +448,7 @@ sym_vec vec_dot_dyad(vec_sys* s, sym_vec v, sym_dyad d) {
   int n = v.n * d.n;
   if (!n) return vec_zero();
   vec_term* t = malloc((size_t)n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int p = 0; p < v.n; p++)
     for (int q = 0; q < d.n; q++) {
@@ -456,7 +466,7 @@ sym_vec dyad_dot_vec(vec_sys* s, sym_dyad d, sym_vec v) {
   int n = v.n * d.n;
   if (!n) return vec_zero();
   vec_term* t = malloc((size_t)n * sizeof *t);
-  if (!t) return vec_zero();
+  if (!t) return vec_oom(s);
   int m = 0;
   for (int q = 0; q < d.n; q++)
     for (int p = 0; p < v.n; p++) {
@@ -493,7 +503,10 @@ sym_dyad dyad_express(vec_sys* s, sym_dyad d, const vec_frame* f) {
 sym_dyad dyad_interm(vec_sys* s, sym_dyad d) {
   if (!d.n) return d;
   dyad_term* t = malloc((size_t)d.n * sizeof *t);
-  if (!t) return dyad_zero();
+  if (!t) {
+    vfail(s, base_oom_message());
+    return dyad_zero();
+  }
   for (int i = 0; i < d.n; i++) {
     t[i] = d.t[i];
     t[i].c = sym_interm(s->ctx, d.t[i].c);
@@ -507,32 +520,3 @@ sym_expr* dyad_comp(vec_sys* s, sym_dyad d, const vec_frame* f, int i, const vec
   return vec_dot(s, vec_dot_dyad(s, vec_unit(s, f, i), d), vec_unit(s, g, j));
 }
 
-/* ---- printing ---- */
-static const char axis_name[3] = {'x', 'y', 'z'};
-
-void vec_print(base_buf* b, sym_vec v) {
-  if (!v.n) {
-    base_buf_puts(b, "0");
-    return;
-  }
-  for (int k = 0; k < v.n; k++) {
-    if (k) base_buf_puts(b, " + ");
-    base_buf_putc(b, '(');
-    sym_print(b, v.t[k].c);
-    base_buf_printf(b, ")*%s.%c", v.t[k].f->name, axis_name[v.t[k].i]);
-  }
-}
-
-void dyad_print(base_buf* b, sym_dyad d) {
-  if (!d.n) {
-    base_buf_puts(b, "0");
-    return;
-  }
-  for (int k = 0; k < d.n; k++) {
-    if (k) base_buf_puts(b, " + ");
-    base_buf_putc(b, '(');
-    sym_print(b, d.t[k].c);
-    base_buf_printf(b, ")*(%s.%c %s.%c)", d.t[k].f1->name, axis_name[d.t[k].i1], d.t[k].f2->name,
-                    axis_name[d.t[k].i2]);
-  }
-}

@@ -50,7 +50,8 @@ foreach(lib kf_runtime_static kf_runtime_static_past)
   target_include_directories(${lib} PUBLIC ${KF_TEMPLATES_DIR} ${KF_FMI_HEADERS}
                                            ${KF_SUNDIALS_INCLUDE})
   target_link_libraries(${lib} PUBLIC
-    ${KF_SUNDIALS_LIBDIR}/libsundials_cvode.a ${KF_SUNDIALS_LIBDIR}/libsundials_nvecserial.a
+    ${KF_SUNDIALS_LIBDIR}/libsundials_arkode.a ${KF_SUNDIALS_LIBDIR}/libsundials_cvode.a
+    ${KF_SUNDIALS_LIBDIR}/libsundials_nvecserial.a
     ${KF_SUNDIALS_LIBDIR}/libsundials_sunmatrixdense.a
     ${KF_SUNDIALS_LIBDIR}/libsundials_sunlinsoldense.a m)
 endforeach()
@@ -74,6 +75,7 @@ function(kf_rt_test name model)
     target_include_directories(${exe} PRIVATE ${rt_dir} ${KANEFMU_SOURCE_DIR}/tests/unit)
     target_link_libraries(${exe} PRIVATE ${lib} Threads::Threads)
     add_test(NAME ${exe} COMMAND ${exe})
+    set_tests_properties(${exe} PROPERTIES TIMEOUT 300)
   endforeach()
 endfunction()
 
@@ -85,8 +87,10 @@ kf_rt_test(dirder pendulum)
 kf_rt_test(threads pendulum PAST)
 kf_rt_test(failures pendulum PAST)
 kf_rt_test(events oscillator PAST)
+kf_rt_test(state_values pendulum)
 # a step whose work is not bounded never returns: fail instead of hanging
-set_tests_properties(test_rt_failures test_rt_failures_past PROPERTIES TIMEOUT 120)
+set_tests_properties(test_rt_failures test_rt_failures_past test_rt_state_values
+                     PROPERTIES TIMEOUT 120)
 
 # the FMU libraries themselves: loaded with dlopen, and their symbol tables checked
 add_executable(test_rt_dlopen ${rt_dir}/test_rt_dlopen.c)
@@ -103,6 +107,7 @@ add_test(NAME test_rt_exports
          COMMAND sh ${rt_dir}/check_exports.sh ${CMAKE_CURRENT_BINARY_DIR}/fmu_pendulum.so
                  ${CMAKE_CURRENT_BINARY_DIR}/fmu_oscillator.so
                  ${CMAKE_CURRENT_BINARY_DIR}/fmu_null.so)
+set_tests_properties(test_rt_dlopen test_rt_exports PROPERTIES TIMEOUT 300)
 
 # benchmark: built, never run by ctest; `bench_dostep fmu_null_past.so fmu_pendulum_past.so`
 # measures the runtime that steps past communication points
