@@ -1,5 +1,7 @@
 """Shared by tests/formalism: the models compared, their state ranges, building generated code."""
 
+import contextlib
+import os
 import sys
 from pathlib import Path
 
@@ -58,16 +60,41 @@ def sample(name, r, rng):
     return x, inp
 
 
+# the two formulations of u' (src/mb): KANEFMU_FORMULATION forces one
+FORMULATIONS = ("kane", "recursive")
+
+
+@contextlib.contextmanager
+def formulation_env(formulation):
+    """KANEFMU_FORMULATION set to `formulation` (None: unset, the generator's choice)."""
+    old = os.environ.get("KANEFMU_FORMULATION")
+    if formulation is None:
+        os.environ.pop("KANEFMU_FORMULATION", None)
+    else:
+        os.environ["KANEFMU_FORMULATION"] = formulation
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("KANEFMU_FORMULATION", None)
+        else:
+            os.environ["KANEFMU_FORMULATION"] = old
+
+
 class Built:
-    """Generated code per model, built once per test module."""
+    """Generated code per model (and formulation: None for the generator's choice), built once
+    per test module."""
 
     def __init__(self, kanefmu, tmp_path_factory):
         self.kanefmu, self.tmp, self.cache = kanefmu, tmp_path_factory, {}
 
-    def __call__(self, name):
-        if name not in self.cache:
-            self.cache[name] = generated.build(ALL[name], self.kanefmu, self.tmp.mktemp(name))
-        return self.cache[name]
+    def __call__(self, name, formulation=None):
+        key = (name, formulation)
+        if key not in self.cache:
+            with formulation_env(formulation):
+                self.cache[key] = generated.build(ALL[name], self.kanefmu,
+                                                  self.tmp.mktemp(f"{name}_{formulation}"))
+        return self.cache[key]
 
 
 def state_map(g, r):

@@ -101,8 +101,9 @@ class _Body:
 
 
 class _Gen:
-    def __init__(self, rng):
+    def __init__(self, rng, bodies=(1, 6)):
         self.rng = rng
+        self.nbodies = bodies  # (fewest, most) bodies of the tree
         self.params = []   # (name, value text, value)
         self.inputs = []   # (name, start)
         self.bodies = []
@@ -211,7 +212,7 @@ class _Gen:
 
     # --- bodies -------------------------------------------------------------------------
     def draw_tree(self):
-        nb = int(self.rng.integers(1, 7))
+        nb = int(self.rng.integers(self.nbodies[0], self.nbodies[1] + 1))
         for i in range(nb):
             if i == 0 or self.coin(0.2):
                 parent = -1
@@ -659,11 +660,13 @@ def well_posed(text, seed, n=N_STATES):
     return True
 
 
-def generate(seed, max_tries=200, n=N_STATES, stats=None):
+def generate(seed, max_tries=200, n=N_STATES, stats=None, bodies=None):
     """XML text of the random model for `seed` (the first well-posed draw). `stats`, a dict,
-    receives the number of draws rejected."""
+    receives the number of draws rejected. `bodies` = (fewest, most) bodies of the tree
+    (default 1-6; larger trees draw from their own seed sequence)."""
     for attempt in range(max_tries):
-        g = _Gen(np.random.default_rng([seed, attempt]))
+        key = [seed, attempt] if bodies is None else [seed, attempt, *bodies]
+        g = _Gen(np.random.default_rng(key), bodies or (1, 6))
         g.draw()
         text = g.xml(f"random_{seed}")
         if well_posed(text, seed, n):

@@ -1,6 +1,7 @@
 """Generated derivatives and outputs against the independent reference (tests/ref/).
 
-For every model in models/ (and chain10), at 50 random states (25 at the file's parameters, 25
+For every model in models/ (and chain10), with each formulation of u' (Kane's mass matrix and
+the recursive articulated-body algorithm, forced with KANEFMU_FORMULATION), at 50 random states (25 at the file's parameters, 25
 with every parameter scaled by a random factor in [0.9, 1.1]) with random inputs and time:
 
     |gen_i - ref_i| <= 1e-10 * max(1, |ref_i|)     for every component i of dx and of y.
@@ -16,7 +17,7 @@ import zlib
 import numpy as np
 import pytest
 
-from formalism_util import ALL, Built, ref, sample, state_map
+from formalism_util import ALL, FORMULATIONS, Built, ref, sample, state_map
 
 N_STATES = 50
 TOL = 1e-10
@@ -47,9 +48,10 @@ def test_layout(built):
         assert np.allclose(g.x_start, r.x_start[perm], rtol=1e-15, atol=0), name
 
 
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("name", list(ALL))
-def test_derivatives_and_outputs(name, built):
-    g = built(name)
+def test_derivatives_and_outputs(name, formulation, built):
+    g = built(name, formulation)
     model = ref.read_file(ALL[name])
     p0 = ref.param_defaults(model)
     rng = np.random.default_rng(zlib.crc32(name.encode()))
@@ -79,10 +81,11 @@ def test_derivatives_and_outputs(name, built):
     print(f"{name}: worst relative difference {max(errs):.2e}")
 
 
-def test_small_variables_converge(built):
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_small_variables_converge(formulation, built):
     """satellite_small with the small coordinates of size eps: its difference from the full
     equations falls like eps^2 (first-order truncation)."""
-    g = built("satellite_small")
+    g = built("satellite_small", formulation)
     r = ref.load(ALL["satellite_small"])
     perm = state_map(g, r)
     rng = np.random.default_rng(1234)

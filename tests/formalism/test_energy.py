@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from formalism_util import ALL, Built, random_state, ref, state_map
+from formalism_util import ALL, FORMULATIONS, Built, random_state, ref, state_map
 
 CASES = {
     # name: (initial state builder, run time [s], parameter overrides, springs)
@@ -30,8 +30,9 @@ def built(kanefmu, tmp_path_factory):
     return Built(kanefmu, tmp_path_factory)
 
 
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("name", list(CASES))
-def test_energy_drift(name, built):
+def test_energy_drift(name, formulation, built):
     make_x0, t_end, overrides, springs = CASES[name]
     model = ref.read_file(ALL[name])
     p = ref.param_defaults(model)
@@ -39,7 +40,7 @@ def test_energy_drift(name, built):
     for k, v in overrides.items():
         p[names.index(k)] = v
     r = ref.Reference(model, p)
-    g = built(name)
+    g = built(name, formulation)
     perm = state_map(g, r)
     inv = np.argsort(perm)
     inp = np.zeros(len(r.input_start))

@@ -30,15 +30,18 @@ import numpy as np
 import pytest
 
 import random_models as rm
-from formalism_util import ref
+from formalism_util import FORMULATIONS, ref
 
-# KANEFMU_RANDOM_SEEDS=0:800 runs more (the failures reported so far need a few hundred)
-SEEDS = range(*(int(v) for v in os.environ.get("KANEFMU_RANDOM_SEEDS", "0:60").split(":")))
+# KANEFMU_RANDOM_SEEDS=0:800 runs more (the failures reported so far need a few hundred); every
+# seed is checked with both formulations of u' (KANEFMU_FORMULATION=kane and =recursive)
+SEEDS = range(*(int(v) for v in os.environ.get("KANEFMU_RANDOM_SEEDS", "0:40").split(":")))
 N_STATES = rm.N_STATES
 
 
+@pytest.mark.parametrize("formulation", FORMULATIONS)
 @pytest.mark.parametrize("seed", SEEDS, ids=lambda s: f"seed_{s}")
-def test_random_model(seed, kanefmu, tmp_path):
+def test_random_model(seed, formulation, kanefmu, tmp_path, monkeypatch):
+    monkeypatch.setenv("KANEFMU_FORMULATION", formulation)
     text = rm.generate(seed)
     path = tmp_path / f"random_{seed}.xml"
     path.write_text(text)
