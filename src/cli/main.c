@@ -20,6 +20,7 @@ static void usage(FILE* f) {
           "\n"
           "commands:\n"
           "  build MODEL -o NAME.fmu   an FMI 2.0 FMU (Model Exchange and Co-Simulation)\n"
+          "        [--cflags 'FLAGS']  extra compiler flags, e.g. '-march=native -ffp-contract=fast'\n"
           "  eqs MODEL [-o DIR]        the generated C (DIR/model.c) and a listing of the\n"
           "                            equations (DIR/equations.txt); DIR defaults to .\n"
           "  stats MODEL               one line of JSON: sizes, operation counts, timing\n"
@@ -63,6 +64,7 @@ static int fail(base_diags* d) {
 typedef struct {
   const char* model_path;
   const char* out;
+  const char* cflags; /* build --cflags: extra compiler arguments, split at blanks */
 } args;
 
 static int parse_args(int argc, char** argv, args* a) {
@@ -70,6 +72,8 @@ static int parse_args(int argc, char** argv, args* a) {
   for (int i = 2; i < argc; i++) {
     if (!strcmp(argv[i], "-o") && i + 1 < argc) {
       a->out = argv[++i];
+    } else if (!strcmp(argv[i], "--cflags") && i + 1 < argc && !strcmp(argv[1], "build")) {
+      a->cflags = argv[++i];
     } else if (argv[i][0] == '-') {
       fprintf(stderr, "kanefmu: error: unknown option '%s'\n", argv[i]);
       return 1;
@@ -211,7 +215,21 @@ static int cmd_build(const args* a) {
     in.model_c = code.data;
     in.model_description = md.data;
     in.documentation = doc.data;
-    rc = fmu_build(a->out, &d, &in) != BASE_OK;
+    /* --cflags: words separated by blanks, after the recipe's own flags (so -O3 overrides) */
+    char* words = a->cflags ? strdup(a->cflags) : NULL;
+    const char* flags[64];
+    int nflags = 0;
+    for (char* w = words ? strtok(words, " \t") : NULL; w && !rc; w = strtok(NULL, " \t")) {
+      if (nflags == 64)
+        rc = base_error(&d, BASE_ERR_INPUT, (base_loc){"--cflags", 0, 0},
+                        "more than 64 compiler flags") != BASE_OK;
+      else
+        flags[nflags++] = w;
+    }
+    in.cflags = flags;
+    in.ncflags = nflags;
+    if (!rc) rc = fmu_build(a->out, &d, &in) != BASE_OK;
+    free(words);
   }
   base_buf_free(&code);
   base_buf_free(&md);

@@ -88,6 +88,64 @@ static void print_tape(base_buf* out, sym_ctx* ctx, int n, sym_expr* const* es,
   free(targets);
 }
 
+/* Long functions are split into pieces of at most PIECE_STMTS statements, each its own
+ * (not inlined) function, so that the compiler's time stays proportional to the code: its
+ * optimisers are superlinear in the size of one function (a 50-link chain's kf_derivatives of
+ * 7000 statements took most of a minute at -O2). Values a later piece needs pass through a
+ * scratch array on the caller's stack. */
+enum { PIECE_STMTS = 400 };
+
+typedef struct {
+  const char* attr;   /* qualifiers before the return type, e.g. "static" or "" */
+  const char* pattr;  /* qualifiers of the pieces (which are static) */
+  const char* name;   /* function name */
+  const char* params; /* parameter list, without parentheses */
+  const char* args;   /* the parameters' names, comma-separated, for the calls to the pieces */
+  const char* voids;  /* (void) casts for unused parameters */
+} fn_sig;
+
+static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, sym_expr* const* es,
+                          const char* target_fmt, names* nm, sym_opcount* count) {
+  char** targets = malloc((size_t)(n ? n : 1) * sizeof *targets);
+  for (int i = 0; i < n; i++) {
+    char buf[64];
+    snprintf(buf, sizeof buf, target_fmt, i);
+    targets[i] = strdup(buf);
+  }
+  sym_tape* t = sym_tape_build(ctx, n, es);
+  int nst = t ? sym_tape_nstmts(t) : 0;
+  int npieces = nst > PIECE_STMTS ? (nst + PIECE_STMTS - 1) / PIECE_STMTS : 1;
+  if (t && count) *count = sym_tape_count(t);
+  if (!t || npieces == 1) {
+    base_buf_printf(out, "%s%svoid %s(%s) {\n  %s\n", f->attr, *f->attr ? " " : "", f->name,
+                    f->params, f->voids);
+    if (t) sym_tape_print_c(out, t, (const char* const*)targets, leaf_name, nm, 2);
+    base_buf_puts(out, "}\n\n");
+  } else {
+    int* bounds = malloc((size_t)(npieces + 1) * sizeof *bounds);
+    for (int i = 0; i <= npieces; i++) bounds[i] = (int)((long)nst * i / npieces);
+    int* slot = malloc((size_t)(sym_tape_ntemps(t) + 1) * sizeof *slot);
+    int nslots = sym_tape_slots(t, npieces, bounds, slot);
+    for (int i = 0; i < npieces; i++) {
+      base_buf_printf(out, "%s%sKF_PIECE static void %s_part%d(%s, double* restrict kf_w) {\n  %s\n"
+                      "  (void)kf_w;\n",
+                      f->pattr, *f->pattr ? " " : "", f->name, i, f->params, f->voids);
+      sym_tape_print_c_range(out, t, (const char* const*)targets, leaf_name, nm, 2, bounds[i],
+                             bounds[i + 1], slot, "kf_w");
+      base_buf_puts(out, "}\n\n");
+    }
+    base_buf_printf(out, "%s%svoid %s(%s) {\n  double kf_w[%d];\n", f->attr, *f->attr ? " " : "",
+                    f->name, f->params, nslots > 0 ? nslots : 1);
+    for (int i = 0; i < npieces; i++) base_buf_printf(out, "  %s_part%d(%s, kf_w);\n", f->name, i, f->args);
+    base_buf_puts(out, "}\n\n");
+    free(bounds);
+    free(slot);
+  }
+  sym_tape_free(t);
+  for (int i = 0; i < n; i++) free(targets[i]);
+  free(targets);
+}
+
 /* the 2n derivative expressions (q', u') */
 static sym_expr** derivative_exprs(const mb_system* s) {
   sym_expr** d = malloc((size_t)(2 * s->n + 1) * sizeof *d);
@@ -153,11 +211,12 @@ static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname,
   sym_expr** d = malloc((size_t)(ne + 1) * sizeof *d);
   sym_jvp(ctx, ne, es, seed_of, (void*)sd, d);
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
-  base_buf_printf(out, "KF_RARELY_RUN static void %s(%s, const double* s, double* ds) {\n", fname,
-                  args);
-  base_buf_puts(out, "  (void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;\n  (void)ds;\n");
-  print_tape(out, ctx, ne, d, "ds[%d]", 0, nm, NULL);
-  base_buf_puts(out, "}\n\n");
+  fn_sig sig = {"KF_RARELY_RUN static", "KF_RARELY_RUN", fname,
+                "double t, const double* x, const double* p, const double* c, const double* in, "
+                "const double* s, double* ds",
+                "t, x, p, c, in, s, ds",
+                "(void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;\n  (void)ds;"};
+  emit_split_fn(out, ctx, &sig, ne, d, "ds[%d]", nm, NULL);
   int nv = sd->nx + ni;
   base_buf_printf(out,
                   "void kf_jac_%s(%s, double* %s, double* %s) {\n"
@@ -231,6 +290,12 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                 "#define KF_RARELY_RUN __attribute__((optimize(\"Os\")))\n"
                 "#else\n"
                 "#define KF_RARELY_RUN\n"
+                "#endif\n"
+                "/* pieces of a long function stay functions of their own (bounded compile time) */\n"
+                "#if defined(__GNUC__)\n"
+                "#define KF_PIECE __attribute__((noinline))\n"
+                "#else\n"
+                "#define KF_PIECE\n"
                 "#endif\n\n");
   base_buf_printf(out,
                   "const int kf_nx = %d;\nconst int kf_np = %d;\nconst int kf_ni = %d;\n"
@@ -275,15 +340,14 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
   const char* voids = "(void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;";
   base_buf_printf(out, "/* kinematical equations (q') and the solved dynamical equations (u') */\n");
-  base_buf_printf(out, "void kf_derivatives(%s, double* dx) {\n", args);
-  unused(out, voids);
-  print_tape(out, ctx, nx, dx, "dx[%d]", 0, &nm, &st.derivatives);
-  base_buf_puts(out, "}\n\n");
-
-  base_buf_printf(out, "void kf_outputs(%s, double* y) {\n", args);
-  unused(out, voids);
-  print_tape(out, ctx, ny, s->outputs, "y[%d]", 0, &nm, &st.outputs);
-  base_buf_puts(out, "}\n\n");
+  char params[200];
+  snprintf(params, sizeof params, "%s, double* dx", args);
+  fn_sig sig_dx = {"", "", "kf_derivatives", params, "t, x, p, c, in, dx", voids};
+  emit_split_fn(out, ctx, &sig_dx, nx, dx, "dx[%d]", &nm, &st.derivatives);
+  char params_y[200];
+  snprintf(params_y, sizeof params_y, "%s, double* y", args);
+  fn_sig sig_y = {"", "", "kf_outputs", params_y, "t, x, p, c, in, y", voids};
+  emit_split_fn(out, ctx, &sig_y, ny, s->outputs, "y[%d]", &nm, &st.outputs);
 
   base_buf_puts(out, "/* one indicator per condition of a piecewise if: it changes sign at the switch */\n");
   base_buf_printf(out, "void kf_event_indicators(%s, double* z) {\n", args);

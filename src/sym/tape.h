@@ -45,6 +45,18 @@ int sym_tape_ntemps(const sym_tape* t);
 void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets, sym_name_fn name,
                       void* ud, int indent);
 
+/* ---- printing a tape as several functions (bounded pieces for the compiler) ----
+ * Statements are numbered 0..sym_tape_nstmts-1 in tape order. A caller cuts them into ranges
+ * [bounds[i], bounds[i+1]) and prints each range as the body of its own function; a temporary
+ * defined in one range and used in a later one travels through a scratch array (`scratch[k]`),
+ * the others stay locals. sym_tape_slots assigns scratch slots (reused once a value is dead) and
+ * returns the array length needed; slot[temp] is -1 for a temporary that stays in its range. */
+int sym_tape_nstmts(const sym_tape* t);
+int sym_tape_slots(const sym_tape* t, int nranges, const int* bounds, int* slot);
+void sym_tape_print_c_range(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, int s0, int s1,
+                            const int* slot, const char* scratch);
+
 /* evaluates the tape numerically (a check that the tape computes what the DAG says) */
 void sym_tape_eval(const sym_tape* t, const sym_env* env, double* out);
 
