@@ -136,3 +136,16 @@ def test_unknown_formulation_is_an_error(kanefmu, tmp_path):
     assert r.returncode != 0
     assert "KANEFMU_FORMULATION" in r.stderr and "'fast'" in r.stderr
     assert not (tmp_path / "o" / "model.c").exists()
+
+
+def test_chain_ops_linear_and_within_the_aba_formula(kanefmu, tmp_path):
+    """The chain's counts (adds, mul+div+fun) stay within Featherstone's articulated-body
+    formula (205n-248 adds, 224n-259 multiplies) and grow linearly (README)."""
+    counts = {}
+    for n in (10, 30, 60):
+        s = stats(kanefmu, chain(tmp_path, n))
+        assert s["formulation"] == "recursive"
+        assert s["adds"] <= 205 * n - 248 and s["muls_divs_funs"] <= 224 * n - 259, (n, s)
+        counts[n] = s["adds"] + s["muls_divs_funs"]
+    # twice the links, at most 2.1 times the operations
+    assert counts[60] <= 2.1 * counts[30], counts
