@@ -102,6 +102,7 @@ typedef struct {
   const char* params; /* parameter list, without parentheses */
   const char* args;   /* the parameters' names, comma-separated, for the calls to the pieces */
   const char* voids;  /* (void) casts for unused parameters */
+  const char* out;    /* the output array's name (a piece may write none of it) */
 } fn_sig;
 
 static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, sym_expr* const* es,
@@ -117,8 +118,8 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
   int npieces = nst > PIECE_STMTS ? (nst + PIECE_STMTS - 1) / PIECE_STMTS : 1;
   if (t && count) *count = sym_tape_count(t);
   if (!t || npieces == 1) {
-    base_buf_printf(out, "%s%svoid %s(%s) {\n  %s\n", f->attr, *f->attr ? " " : "", f->name,
-                    f->params, f->voids);
+    base_buf_printf(out, "%s%svoid %s(%s) {\n  %s\n  (void)%s;\n", f->attr, *f->attr ? " " : "",
+                    f->name, f->params, f->voids, f->out);
     if (t) sym_tape_print_c(out, t, (const char* const*)targets, leaf_name, nm, 2);
     base_buf_puts(out, "}\n\n");
   } else {
@@ -128,8 +129,8 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
     int nslots = sym_tape_slots(t, npieces, bounds, slot);
     for (int i = 0; i < npieces; i++) {
       base_buf_printf(out, "%s%sKF_PIECE static void %s_part%d(%s, double* restrict kf_w) {\n  %s\n"
-                      "  (void)kf_w;\n",
-                      f->pattr, *f->pattr ? " " : "", f->name, i, f->params, f->voids);
+                      "  (void)%s;\n  (void)kf_w;\n",
+                      f->pattr, *f->pattr ? " " : "", f->name, i, f->params, f->voids, f->out);
       sym_tape_print_c_range(out, t, (const char* const*)targets, leaf_name, nm, 2, bounds[i],
                              bounds[i + 1], slot, "kf_w");
       base_buf_puts(out, "}\n\n");
@@ -215,7 +216,7 @@ static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname,
                 "double t, const double* x, const double* p, const double* c, const double* in, "
                 "const double* s, double* ds",
                 "t, x, p, c, in, s, ds",
-                "(void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;\n  (void)ds;"};
+                "(void)t;\n  (void)x;\n  (void)p;\n  (void)c;\n  (void)in;\n  (void)s;", "ds"};
   emit_split_fn(out, ctx, &sig, ne, d, "ds[%d]", nm, NULL);
   int nv = sd->nx + ni;
   base_buf_printf(out,
@@ -342,11 +343,11 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_printf(out, "/* kinematical equations (q') and the solved dynamical equations (u') */\n");
   char params[200];
   snprintf(params, sizeof params, "%s, double* dx", args);
-  fn_sig sig_dx = {"", "", "kf_derivatives", params, "t, x, p, c, in, dx", voids};
+  fn_sig sig_dx = {"", "", "kf_derivatives", params, "t, x, p, c, in, dx", voids, "dx"};
   emit_split_fn(out, ctx, &sig_dx, nx, dx, "dx[%d]", &nm, &st.derivatives);
   char params_y[200];
   snprintf(params_y, sizeof params_y, "%s, double* y", args);
-  fn_sig sig_y = {"", "", "kf_outputs", params_y, "t, x, p, c, in, y", voids};
+  fn_sig sig_y = {"", "", "kf_outputs", params_y, "t, x, p, c, in, y", voids, "y"};
   emit_split_fn(out, ctx, &sig_y, ny, s->outputs, "y[%d]", &nm, &st.outputs);
 
   base_buf_puts(out, "/* one indicator per condition of a piecewise if: it changes sign at the switch */\n");

@@ -12,6 +12,7 @@ import pytest
 
 import random_models as rm
 from formalism_util import ALL, FORMULATIONS, Built, ref, sample, state_map
+from ref import generated
 
 PIECE_STMTS = 400  # src/emit/cgen.c
 
@@ -92,3 +93,16 @@ def test_split_jacobian_large_tree(kanefmu, tmp_path, monkeypatch):
     assert any(k.startswith("tangent_derivatives_part") for k in sizes)
     x = np.random.default_rng(7).uniform(-0.5, 0.5, g.nx)
     check_jacobian(g, [(0.1, x, g.p_start, g.in_start)])
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_split_code_compiles_without_warnings(formulation, built, tmp_path):
+    """the pieces use every parameter or say they do not (warnings as errors, as the FMU
+    tests compile)"""
+    import subprocess
+
+    c = built("chain10", formulation).path.parent / "model.c"
+    r = subprocess.run(["cc", "-std=c11", "-O0", "-Wall", "-Wextra", "-Wpedantic", "-Werror",
+                        "-I", str(generated.TEMPLATES), "-c", str(c), "-o",
+                        str(tmp_path / "m.o")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
