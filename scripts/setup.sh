@@ -10,8 +10,9 @@ cd "$root"
 say() { printf 'setup: %s\n' "$*"; }
 die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
 
+# libeigen3-dev: headers for tests/bench/bench_scale_peers.py's Pinocchio harness
 debs=(build-essential cmake pkg-config libsundials-dev libxml2-dev libxml2-utils zlib1g-dev
-      libminizip-dev python3-venv unzip)
+      libminizip-dev python3-venv unzip libeigen3-dev)
 
 # --- Debian packages -------------------------------------------------------------------------
 if command -v dpkg-query >/dev/null 2>&1; then
