@@ -13,6 +13,7 @@ die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
 debs=(build-essential cmake pkg-config libsundials-dev libxml2-dev libxml2-utils zlib1g-dev
       libminizip-dev python3-venv unzip
       clang libclang-rt-dev valgrind  # the sanitizer tree, libFuzzer and valgrind of scripts/test.sh
+      libeigen3-dev                   # tests/bench/bench_scale_peers.py: Pinocchio's C++ harness
       chromium)                       # tests/cli: kanefmu view's page in a headless browser
 
 # --- Debian packages -------------------------------------------------------------------------

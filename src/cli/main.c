@@ -28,6 +28,7 @@ static void usage(FILE* f) {
           "  build MODEL -o NAME.fmu   an FMI 2.0 FMU (Model Exchange and Co-Simulation);\n"
           "        [--chart | --chart=PNG]  with a work-precision chart in its documentation\n"
           "                            (made for the model's experiment, or one from kanefmu chart)\n"
+          "        [--cflags 'FLAGS']  extra compiler flags, e.g. '-march=native -ffp-contract=fast'\n"
           "  eqs MODEL [-o DIR]        the generated C (DIR/model.c) and a listing of the\n"
           "                            equations (DIR/equations.txt); DIR defaults to .\n"
           "  stats MODEL               one line of JSON: sizes, operation counts, timing\n"
@@ -60,6 +61,8 @@ static void command_help(const char* cmd) {
     printf("usage: kanefmu build MODEL -o NAME.fmu [options]\n\n"
            "Builds an FMI 2.0 FMU (Model Exchange and Co-Simulation) from MODEL.\n\n"
            "  -o NAME.fmu           the FMU to write (required; never the model itself)\n"
+           "  --cflags 'FLAGS'      extra compiler flags after the portable defaults, e.g.\n"
+           "                        '-march=native -ffp-contract=fast'\n"
            "  --chart               a work-precision chart of the model's experiment in\n"
            "                        documentation/index.html (kanefmu chart, needs Python)\n"
            "  --chart=PNG           that chart from a PNG made before with kanefmu chart\n");
@@ -110,6 +113,7 @@ typedef struct {
   const char* pose[64];
   const char* chart; /* build --chart=PNG: embed this chart; --chart: make one (chart_run) */
   int chart_run;
+  const char* cflags; /* build --cflags: extra compiler arguments, split at blanks */
 } args;
 
 static const args* g_args; /* the command's options, for printing (-v, -q) */
@@ -181,7 +185,7 @@ static int parse_args(const char* cmd, int argc, char** argv, args* a) {
     } else if (!strcmp(o, "--floating-base")) {
       a->urdf.floating_base = 1;
     } else if (!strcmp(o, "-o") || !strcmp(o, "--gravity") || !strcmp(o, "--snap") ||
-               !strcmp(o, "--friction-speed") || !strcmp(o, "--pose")) {
+               !strcmp(o, "--friction-speed") || !strcmp(o, "--pose") || !strcmp(o, "--cflags")) {
       if (!has_value || !argv[i + 1][0])
         return usage_error("option '%s' needs a value", o);
       const char* v = argv[++i];
@@ -189,6 +193,9 @@ static int parse_args(const char* cmd, int argc, char** argv, args* a) {
       if (!strcmp(o, "-o")) {
         if (!strcmp(cmd, "stats")) return usage_error("%s takes no -o", cmd);
         a->out = v;
+      } else if (!strcmp(o, "--cflags")) {
+        if (strcmp(cmd, "build")) return usage_error("--cflags is an option of build, not %s", cmd);
+        a->cflags = v;
       } else if (!strcmp(o, "--gravity")) {
         char tail;
         if (sscanf(v, "%lf,%lf,%lf%c", &a->urdf.gravity[0], &a->urdf.gravity[1],
@@ -495,8 +502,22 @@ static int cmd_build(const args* a) {
     in.model_c = code.data;
     in.model_description = md.data;
     in.documentation = doc.data;
+    /* --cflags: words separated by blanks, after the recipe's own flags (so -O3 overrides) */
+    char* words = a->cflags ? strdup(a->cflags) : NULL;
+    const char* flags[64];
+    int nflags = 0;
+    for (char* w = words ? strtok(words, " \t") : NULL; w && !rc; w = strtok(NULL, " \t")) {
+      if (nflags == 64)
+        rc = base_error(&d, BASE_ERR_INPUT, (base_loc){"--cflags", 0, 0},
+                        "more than 64 compiler flags") != BASE_OK;
+      else
+        flags[nflags++] = w;
+    }
+    in.cflags = flags;
+    in.ncflags = nflags;
     in.progress = on_build_progress;
-    rc = fmu_build(a->out, &d, &in) != BASE_OK;
+    if (!rc) rc = fmu_build(a->out, &d, &in) != BASE_OK;
+    free(words);
   }
   base_buf_free(&code);
   base_buf_free(&md);

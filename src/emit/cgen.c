@@ -354,6 +354,93 @@ static void put_body(base_buf* out, const char* const* args, const base_buf* bod
   if (body->failed) out->failed = 1;
 }
 
+/* Long functions are split into pieces of at most PIECE_STMTS statements, each its own
+ * (not inlined) function, so that the compiler's time stays proportional to the code: its
+ * optimisers are superlinear in the size of one function (a 50-link chain's kf_derivatives of
+ * 7000 statements took most of a minute at -O2). Values a later piece needs pass through a
+ * scratch array on the caller's stack. */
+enum { PIECE_STMTS = 400 };
+
+typedef struct {
+  const char* attr;              /* qualifiers before the return type, e.g. "static" or "" */
+  const char* pattr;             /* qualifiers of the pieces (which are static) */
+  const char* name;              /* function name */
+  const char* params;            /* parameter list, without parentheses */
+  const char* const* argn;       /* the parameters' names, NULL-terminated */
+  const char* out;               /* the output array's name */
+  target_name_fn target;         /* names of the output array's elements */
+  const labels* lb;              /* comments on the statements, or NULL */
+  const mb_system* sections;     /* kf_derivatives: the section comments of equations.txt */
+} fn_sig;
+
+/* one function (or its pieces and the function calling them) computing es into f->out */
+static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, sym_expr* const* es,
+                          names* nm, sym_opcount* count) {
+  char** targets = make_targets(f->out, n, f->target, nm);
+  sym_tape* t = targets ? sym_tape_build(ctx, n, es) : NULL;
+  if (!t) out->failed = 1; /* reported by emit_model_body */
+  int nst = t ? sym_tape_nstmts(t) : 0;
+  int npieces = nst > PIECE_STMTS ? (nst + PIECE_STMTS - 1) / PIECE_STMTS : 1;
+  if (t && count) *count = sym_tape_count(t);
+  sym_note_fn note = f->lb ? note_label : NULL;
+  const char* const* tg = (const char* const*)targets;
+  int* bounds = npieces > 1 ? malloc((size_t)(npieces + 1) * sizeof *bounds) : NULL;
+  int* slot = npieces > 1 ? malloc((size_t)(sym_tape_ntemps(t) + 1) * sizeof *slot) : NULL;
+  int nslots = 0;
+  if (npieces > 1 && (!bounds || !slot)) out->failed = 1;
+  if (npieces > 1 && bounds && slot) {
+    for (int i = 0; i <= npieces; i++) bounds[i] = (int)((long)nst * i / npieces);
+    nslots = sym_tape_slots(t, npieces, bounds, slot);
+    if (nslots < 0) out->failed = 1;
+  }
+  if (npieces == 1 || out->failed) {
+    base_buf_printf(out, "%s%svoid %s(%s) {\n", f->attr, *f->attr ? " " : "", f->name, f->params);
+    base_buf body = {0};
+    if (t && !out->failed)
+      sym_tape_print_c_notes(&body, t, tg, leaf_name, nm, 2, note, (void*)f->lb);
+    if (f->sections) {
+      base_buf sec = {0};
+      derivative_sections(&sec, &body, f->sections, nm);
+      put_body(out, f->argn, &sec);
+      base_buf_free(&sec);
+    } else {
+      put_body(out, f->argn, &body);
+    }
+    base_buf_free(&body);
+    base_buf_puts(out, "}\n\n");
+  } else {
+    int na = 0;
+    while (f->argn[na]) na++;
+    const char* pargn[16];
+    for (int i = 0; i < na && i < 14; i++) pargn[i] = f->argn[i];
+    pargn[na < 14 ? na : 14] = "kf_w";
+    pargn[(na < 14 ? na : 14) + 1] = NULL;
+    for (int i = 0; i < npieces; i++) {
+      base_buf_printf(out, "/* %s, part %d of %d */\n", f->name, i + 1, npieces);
+      base_buf_printf(out, "%s%sKF_PIECE static void %s_part%d(%s, double* restrict kf_w) {\n",
+                      f->pattr, *f->pattr ? " " : "", f->name, i, f->params);
+      base_buf body = {0};
+      sym_tape_print_c_range(&body, t, tg, leaf_name, nm, 2, bounds[i], bounds[i + 1], slot,
+                             "kf_w", note, (void*)f->lb);
+      put_body(out, pargn, &body);
+      base_buf_free(&body);
+      base_buf_puts(out, "}\n\n");
+    }
+    base_buf_printf(out, "%s%svoid %s(%s) {\n  double kf_w[%d];\n", f->attr, *f->attr ? " " : "",
+                    f->name, f->params, nslots > 0 ? nslots : 1);
+    for (int i = 0; i < npieces; i++) {
+      base_buf_printf(out, "  %s_part%d(", f->name, i);
+      for (int k = 0; f->argn[k]; k++) base_buf_printf(out, "%s, ", f->argn[k]);
+      base_buf_puts(out, "kf_w);\n");
+    }
+    base_buf_puts(out, "}\n\n");
+  }
+  free(bounds);
+  free(slot);
+  sym_tape_free(t);
+  free_targets(targets, n);
+}
+
 /* seeds of the directional derivatives: s[j] for state j, s[nx + k] for input k */
 typedef struct {
   int n, nx;
@@ -390,13 +477,12 @@ static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname,
                   " * forward-mode differentiation of the same equations; kf_jac_%s takes one\n"
                   " * direction per column */\n",
                   fname + 8, fname + 8);
-  base_buf_printf(out, "KF_RARELY_RUN static void %s(%s, const double* s, double* ds) {\n", fname,
-                  args);
-  base_buf body = {0};
-  print_tape(&body, ctx, ne, d, "ds", target, nm, count);
-  put_body(out, (const char* const[]){"t", "x", "p", "c", "in", "s", "ds", NULL}, &body);
-  base_buf_free(&body);
-  base_buf_puts(out, "}\n\n");
+  static const char* const targn[] = {"t", "x", "p", "c", "in", "s", "ds", NULL};
+  char params[160];
+  snprintf(params, sizeof params, "%s, const double* s, double* ds", args);
+  fn_sig sig = {"KF_RARELY_RUN static", "KF_RARELY_RUN", fname, params, targn, "ds", target,
+                NULL, NULL};
+  emit_split_fn(out, ctx, &sig, ne, d, nm, count);
   int nv = sd->nx + ni;
   base_buf_printf(out,
                   "void kf_jac_%s(%s, double* %s, double* %s) {\n"
@@ -502,6 +588,12 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                 "#define KF_RARELY_RUN __attribute__((optimize(\"Os\")))\n"
                 "#else\n"
                 "#define KF_RARELY_RUN\n"
+                "#endif\n"
+                "/* pieces of a long function stay functions of their own (bounded compile time) */\n"
+                "#if defined(__GNUC__)\n"
+                "#define KF_PIECE __attribute__((noinline))\n"
+                "#else\n"
+                "#define KF_PIECE\n"
                 "#endif\n\n");
   base_buf_printf(out,
                   "const int kf_nx = %d;\nconst int kf_np = %d;\nconst int kf_ni = %d;\n"
@@ -565,28 +657,23 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_puts(out, "  return 0;\n}\n\n");
 
   const char* args = "double t, const double* x, const double* p, const double* c, const double* in";
-  const char* const dx_args[] = {"t", "x", "p", "c", "in", "dx", NULL};
-  const char* const y_args[] = {"t", "x", "p", "c", "in", "y", NULL};
+  static const char* const dx_args[] = {"t", "x", "p", "c", "in", "dx", NULL};
+  static const char* const y_args[] = {"t", "x", "p", "c", "in", "y", NULL};
   const char* const z_args[] = {"t", "x", "p", "c", "in", "z", NULL};
   base_buf_printf(out, "/* the state derivatives: q' from the kinematical equations, u' from the "
                        "dynamical ones */\n");
-  base_buf_printf(out, "void kf_derivatives(%s, double* dx) {\n", args);
-  base_buf_free(&body);
+  char params_dx[160], params_y[160];
+  snprintf(params_dx, sizeof params_dx, "%s, double* dx", args);
+  snprintf(params_y, sizeof params_y, "%s, double* y", args);
   labels lb = step3_labels(s);
-  print_tape_notes(&body, ctx, nx, dx, "dx", state_name, &nm, &st.derivatives, &lb);
+  fn_sig sig_dx = {"", "", "kf_derivatives", params_dx, dx_args, "dx", state_name,
+                   lb.text ? &lb : NULL, s};
+  emit_split_fn(out, ctx, &sig_dx, nx, dx, &nm, &st.derivatives);
   free_labels(&lb);
-  base_buf sections = {0};
-  derivative_sections(&sections, &body, s, &nm);
-  put_body(out, dx_args, &sections);
-  base_buf_free(&sections);
-  base_buf_puts(out, "}\n\n");
 
   base_buf_puts(out, "/* the outputs of the model file, in its order */\n");
-  base_buf_printf(out, "void kf_outputs(%s, double* y) {\n", args);
-  base_buf_free(&body);
-  print_tape(&body, ctx, ny, ys, "y", output_name, &nm, &st.outputs);
-  put_body(out, y_args, &body);
-  base_buf_puts(out, "}\n\n");
+  fn_sig sig_y = {"", "", "kf_outputs", params_y, y_args, "y", output_name, NULL, NULL};
+  emit_split_fn(out, ctx, &sig_y, ny, ys, &nm, &st.outputs);
 
   base_buf_puts(out, "/* one indicator per condition of a piecewise if: it changes sign at the switch */\n");
   base_buf_printf(out, "void kf_event_indicators(%s, double* z) {\n", args);
