@@ -78,7 +78,8 @@ static int parse_args(int argc, char** argv, args* a) {
   for (int i = 2; i < argc; i++) {
     if (!strcmp(argv[i], "-o") && i + 1 < argc) {
       a->out = argv[++i];
-    } else if (!strcmp(argv[i], "--chart") || !strncmp(argv[i], "--chart=", 8)) {
+    } else if ((!strcmp(argv[i], "--chart") || !strncmp(argv[i], "--chart=", 8)) &&
+               !strcmp(argv[1], "build")) {
       a->chart_run = argv[i][7] == 0;
       a->chart = a->chart_run ? NULL : argv[i] + 8;
     } else if (argv[i][0] == '-') {

@@ -142,3 +142,8 @@ def test_stats_names_the_fixed_bodies_lumped_into_their_parents(kanefmu, repo_ro
     assert s["lumped"] == {"clock": "bus", "flex": "bus"}
     p = json.loads(run(kanefmu, "stats", str(repo_root / "models/pendulum/pendulum.xml")).stdout)
     assert p["lumped"] == {}
+
+
+def test_chart_is_an_option_of_build_only(kanefmu, repo_root):
+    r = run(kanefmu, "stats", str(repo_root / "models/pendulum/pendulum.xml"), "--chart")
+    assert r.returncode == 2 and "unknown option '--chart'" in r.stderr
