@@ -1,7 +1,8 @@
 """`kanefmu simplify` (src/cli/tools/kf_simplify.py): the spacecraft's slew, where the proposal
 must be the paper's small-variable set (Table 11, models/satellite/satellite_small.xml), its op
 counts those `kanefmu stats` gives the shipped small model, and its error the one an fmpy
-Co-Simulation of both models measures."""
+Co-Simulation of both models measures; the locked boom joints against the same model with
+joints a thousand times stiffer."""
 
 import json
 import os
@@ -60,11 +61,7 @@ def test_op_counts_are_those_of_the_models(slew, kanefmu, repo_root):
 
 def test_measured_sizes_and_error_agree_with_fmpy(slew, kanefmu, repo_root, tmp_path):
     _, _, rep = slew
-    t = np.arange(1001) * 0.01
-    sig = np.zeros(1001, dtype=[("time", float), ("Tclock", float), ("Tcamera", float)])
-    sig["time"] = t
-    sig["Tclock"] = np.where(t < 5, 0.25, -0.25)
-    sig["Tcamera"] = np.where(t < 5, 0.15, -0.15)
+    sig = slew_signal()
     runs = {}
     for tag, model in (("full", repo_root / SAT), ("small", repo_root / SAT_SMALL)):
         fmu = tmp_path / f"{tag}.fmu"
@@ -92,3 +89,49 @@ def test_nothing_small_nothing_written(kanefmu, repo_root, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "nothing to declare small" in r.stdout
     assert list(tmp_path.iterdir()) == []
+
+
+def slew_signal():
+    t = np.arange(1001) * 0.01
+    sig = np.zeros(1001, dtype=[("time", float), ("Tclock", float), ("Tcamera", float)])
+    sig["time"] = t
+    sig["Tclock"] = np.where(t < 5, 0.25, -0.25)
+    sig["Tcamera"] = np.where(t < 5, 0.15, -0.15)
+    return sig
+
+
+def test_locked_boom_is_the_stiff_boom(slew, kanefmu, repo_root, tmp_path):
+    _, out, rep = slew
+    locks = {tuple(r["lock"]): r for r in rep["locks"]}
+    # the boom's flexure angles stay below 1e-3 rad and start at 0: the two candidates
+    assert set(locks) == {("E",), ("F",), ("E", "F")}
+    assert [locks[k]["dof"] for k in (("E",), ("F",), ("E", "F"))] == [9, 9, 8]
+    full = stats(kanefmu, repo_root / SAT)
+    for r in locks.values():
+        assert r["ops"]["adds"] < full["adds"] and r["ops"]["muls_divs_funs"] < full["muls_divs_funs"]
+    assert locks[("E", "F")]["errors"]["boom_E"] is None  # held at 0: not scored
+    # a locked joint is the limit of a stiff one: the full model with kE = kF = 2e6 (1000x)
+    fmu = tmp_path / "s.fmu"
+    subprocess.run([str(kanefmu), "build", str(repo_root / SAT), "-o", str(fmu)], check=True,
+                   capture_output=True)
+    outs = ["phi", "theta", "psi", "clock_angle", "camera_angle", "clock_rate", "camera_rate",
+            "wx", "wy", "wz"]
+    kw = dict(fmi_type="CoSimulation", stop_time=10.0, output_interval=0.01,
+              relative_tolerance=1e-10, input=slew_signal(), output=outs)
+    f = simulate_fmu(str(fmu), **kw)
+    s = simulate_fmu(str(fmu), start_values={"kE": 2e6, "kF": 2e6, "cE": 1e4, "cF": 1e4}, **kw)
+    err = max(np.abs(s[o] - f[o]).max() / np.ptp(f[o]) for o in outs)
+    assert locks[("E", "F")]["error"] == pytest.approx(err, rel=0.01)
+    assert locks[("E", "F")]["error"] > 0.01  # the boom's vibration matters to the bus
+
+
+def test_an_angle_of_a_three_angle_joint_cannot_be_locked(kanefmu, repo_root, tmp_path):
+    r = tool(kanefmu, repo_root / SAT, *SLEW, "--stop", "0.2", "--lock", "phi", "--json", "r.json",
+             "-o", "p.xml", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "phi: cannot be locked: it is one angle of a three-angle rotation" in r.stdout
+    rep = json.loads((tmp_path / "r.json").read_text())
+    assert rep["locks"] == [{"lock": ["phi"], "possible": False,
+                             "why": rep["locks"][0]["why"]}]
+    r = tool(kanefmu, repo_root / SAT, "--stop", "0.2", "--lock", "nonesuch", cwd=tmp_path)
+    assert r.returncode == 1 and "no coordinate q_nonesuch" in r.stderr

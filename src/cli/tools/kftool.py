@@ -576,6 +576,10 @@ def main(argv=None):
     s.add_argument("-o", dest="out",
                    help="write the small-variable model here (default MODEL_simplified.xml)")
     s.add_argument("--json", help="also write the report as JSON here")
+    s.add_argument("--lock-threshold", type=float, default=1e-3,
+                   help="propose locking each joint coordinate that starts at 0 and stays within "
+                        "this (rad or m; default 1e-3, 0: no locks)")
+    s.add_argument("--lock", metavar="DOF[,DOF]", help="lock these coordinates instead")
     s.add_argument("--keep", action="store_true", help="keep the working directory")
     args = ap.parse_args(argv)
     PROG = f"kanefmu {args.cmd}"
