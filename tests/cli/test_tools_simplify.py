@@ -135,3 +135,18 @@ def test_an_angle_of_a_three_angle_joint_cannot_be_locked(kanefmu, repo_root, tm
                              "why": rep["locks"][0]["why"]}]
     r = tool(kanefmu, repo_root / SAT, "--stop", "0.2", "--lock", "nonesuch", cwd=tmp_path)
     assert r.returncode == 1 and "no coordinate q_nonesuch" in r.stderr
+
+
+def test_pruned_outputs_show_what_they_cost(kanefmu, repo_root, tmp_path):
+    r = tool(kanefmu, repo_root / "models/pendulum/pendulum.xml", "--stop", "0.5",
+             "--outputs", "angle,rate", "--json", "r.json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    p = json.loads((tmp_path / "r.json").read_text())["pruned"]
+    assert p["kept"] == ["angle", "rate"] and p["error"] == 0
+    # angle = q_theta and rate = u_theta cost nothing; bob_x = -L sin(q_theta) a call and more
+    assert p["ops_after"]["kf_outputs"] == {"adds": 0, "muls_divs_funs": 0}
+    assert p["ops_before"]["kf_outputs"]["muls_divs_funs"] >= 2
+    assert p["ops_after"]["kf_derivatives"] == p["ops_before"]["kf_derivatives"]
+    r = tool(kanefmu, repo_root / "models/pendulum/pendulum.xml", "--stop", "0.5",
+             "--outputs", "angle,height", cwd=tmp_path)
+    assert r.returncode == 1 and "no output height" in r.stderr

@@ -30,20 +30,39 @@ def small_variant_text(text, names, new_name):
                   text, count=1)
 
 
+# attributes of an element, quoted values may hold '>' (e.g. if(x > 0, ...))
+ATTRS = r"""(?:\s+[\w:.-]+\s*=\s*(?:"[^"]*"|'[^']*'))*"""
+
+
+def element(tag, attr_re):
+    """a self-closing <tag .../> on its own line, with an attribute matching attr_re"""
+    return re.compile(r"[ \t]*<%s\b(?=%s\s*/>)(?=[^\n]*?%s)%s\s*/>[ \t]*\n?"
+                      % (tag, ATTRS, attr_re, ATTRS))
+
+
+def pruned_variant_text(text, keep, new_name):
+    """the model file with only the <output> elements named in keep"""
+    def drop(m):
+        name = re.search(r'\bname\s*=\s*"([^"]*)"', m.group(0)).group(1)
+        return m.group(0) if name in keep else ""
+    text = element("output", r'\bname\s*=').sub(drop, text)
+    return re.sub(r'(<model\b[^>]*\bname=)(["\'])[^"\']*\2', lambda m: f'{m.group(1)}"{new_name}"',
+                  text, count=1)
+
+
 def locked_variant_text(text, dof, new_name):
     """the model file with joint coordinate `dof` locked at 0: its <translation> or one-angle
     <rotation> removed (the body is then fixed to its parent), q_<dof> and u_<dof> replaced by 0
     in every expression, its <initial> elements dropped and its name taken out of <small>.
     Returns (text, None) or (None, why not)."""
-    trans = re.compile(r'[ \t]*<translation\b[^>]*\bdof\s*=\s*"%s"[^>]*/>[ \t]*\n?' % re.escape(dof))
-    rot = re.compile(r'[ \t]*<rotation\b[^>]*\bdofs\s*=\s*"\s*%s\s*"[^>]*/>[ \t]*\n?' % re.escape(dof))
+    trans = element("translation", r'\bdof\s*=\s*"%s"' % re.escape(dof))
+    rot = element("rotation", r'\bdofs\s*=\s*"\s*%s\s*"' % re.escape(dof))
     if len(trans.findall(text)) + len(rot.findall(text)) != 1:
         return None, ("it is one angle of a three-angle rotation (a joint of 0, 1 or 3 angles)"
                       if re.search(r'<rotation\b[^>]*\bdofs\s*=\s*"[^"]*\b%s\b' % re.escape(dof),
                                    text) else "no <translation> or one-angle <rotation> declares it")
     text = rot.sub("", trans.sub("", text))
-    text = re.sub(r'[ \t]*<initial\b[^>]*\bname\s*=\s*"[qu]_%s"[^>]*/>[ \t]*\n?' % re.escape(dof),
-                  "", text)
+    text = element("initial", r'\bname\s*=\s*"[qu]_%s"' % re.escape(dof)).sub("", text)
 
     def small_names(m):
         names = [n for n in m.group(2).split() if n not in (f"q_{dof}", f"u_{dof}")]
@@ -151,6 +170,9 @@ def cmd_simplify(args, kt):
             print(f"no angle stays within {args.threshold:g} rad in this scene: nothing to "
                   f"declare small")
 
+        if args.outputs:
+            report["pruned"] = prune(args, kt, np, text, full, scene, y_full, outputs, work)
+
         # locks: joint coordinates that start at 0 and stay within --lock-threshold (or --lock)
         if args.lock is not None or args.lock_threshold > 0:
             report["locks"] = locks(args, kt, np, text, full, scene, y_full, outputs, xmax, x0,
@@ -162,6 +184,31 @@ def cmd_simplify(args, kt):
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
+
+
+def prune(args, kt, np, text, full, scene, y_full, outputs, work):
+    """only the outputs asked for: the op counts of kf_outputs and its tangent before and after
+    (from each FMU's documentation/index.html) and the kept outputs' error"""
+    keep = [o.strip() for o in args.outputs.split(",") if o.strip()]
+    missing = [o for o in keep if o not in outputs]
+    if missing:
+        raise kt.ToolError(f"--outputs: the model has no output {', '.join(missing)}")
+    vpath = work / "pruned.xml"
+    vpath.write_text(pruned_variant_text(text, set(keep), f"{full.md.modelName}_pruned"))
+    f = kt.Fmu(vpath, work, "pruned")
+    if sorted(f.output_names) != sorted(keep):
+        raise kt.ToolError(f"pruning left the outputs {f.output_names}, not {keep}")
+    before, after = kt.fmu_opcounts(full), kt.fmu_opcounts(f)
+    _, _, _, y = kt.run_cs(f, scene, 0, args.rtol, keep, work, repeat=1, min_cpu=0)
+    cols = [outputs.index(o) for o in keep]
+    e = kt.scaled_error(y, y_full[:, cols], kt.output_scales(y_full[:, cols], keep))
+    err = float(np.nanmax(e)) if np.any(np.isfinite(e)) else 0.0
+    print(f"outputs pruned to {', '.join(keep)} ({len(keep)} of {len(outputs)}):")
+    for fn in ("kf_outputs", "tangent_outputs", "kf_derivatives"):
+        b, a = before[fn], after[fn]
+        print(f"  {fn}: {b['adds']}/{b['muls_divs_funs']} -> {a['adds']}/{a['muls_divs_funs']}")
+    print(f"  error of the kept outputs against the full model: {err:.2g}")
+    return {"kept": keep, "ops_before": before, "ops_after": after, "error": err}
 
 
 def locks(args, kt, np, text, full, scene, y_full, outputs, xmax, x0, s_full, work):

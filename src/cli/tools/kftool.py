@@ -187,6 +187,21 @@ def stats(model):
     return json.loads(run_kanefmu("stats", model))
 
 
+def fmu_opcounts(fmu):
+    """the operation counts table of an FMU's documentation/index.html (src/emit/docs.c):
+    function -> adds, muls_divs_funs"""
+    page = (fmu.dir / "documentation" / "index.html").read_text()
+    table = re.search(r'<table id="opcounts">(.*?)</table>', page, re.S)
+    if not table:
+        raise ToolError(f"{fmu.path}: no operation counts in its documentation")
+    out = {}
+    for row in re.findall(r"<tr>(.*?)</tr>", table.group(1)):
+        cells = re.findall(r"<td>(.*?)</td>", row)
+        if cells:
+            out[cells[0]] = {"adds": int(cells[1]), "muls_divs_funs": int(cells[5])}
+    return out
+
+
 class Fmu:
     def __init__(self, model, work, tag):
         from fmpy import extract, read_model_description
@@ -580,6 +595,8 @@ def main(argv=None):
                    help="propose locking each joint coordinate that starts at 0 and stays within "
                         "this (rad or m; default 1e-3, 0: no locks)")
     s.add_argument("--lock", metavar="DOF[,DOF]", help="lock these coordinates instead")
+    s.add_argument("--outputs", metavar="NAME[,NAME]",
+                   help="keep only these outputs and show what the others cost")
     s.add_argument("--keep", action="store_true", help="keep the working directory")
     args = ap.parse_args(argv)
     PROG = f"kanefmu {args.cmd}"
