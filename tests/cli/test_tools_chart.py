@@ -66,6 +66,27 @@ def test_the_reference_is_the_exact_pendulum(pendulum_chart):
     assert np.max(np.abs(data["angle"] - exact)) < 1e-9
 
 
+def test_the_error_is_the_deviation_over_the_amplitude(pendulum_chart, kanefmu, repo_root,
+                                                        tmp_path):
+    # the same CS run stepped by fmpy, scored here against the exact solution: the chart's error
+    # (worst output) is at least this output's, and equal when the angle is the worst
+    from fmpy import simulate_fmu
+    _, _, rows = pendulum_chart
+    fmu = tmp_path / "p.fmu"
+    subprocess.run([str(kanefmu), "build", str(repo_root / PENDULUM), "-o", str(fmu)], check=True)
+    r = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=2.0, output_interval=0.001,
+                     relative_tolerance=1e-6, output=["angle"])
+    k, w = np.sin(0.25), np.sqrt(9.81 / 0.5)
+    exact = 2 * np.arcsin(k * ellipj(ellipk(k * k) - w * r["time"], k * k)[0])
+    err = np.abs(r["angle"] - exact).max() / np.ptp(exact)
+    row = [x for x in rows if x["kind"] == "cs" and x["method"] == "BDF"
+           and float(x["rtol"]) == 1e-6][0]
+    if row["worst_output"] == "angle":
+        assert float(row["error"]) == pytest.approx(err, rel=1e-3)
+    else:
+        assert float(row["error"]) >= err * (1 - 1e-3)
+
+
 def test_png_and_recommendation(pendulum_chart):
     d, out, rows = pendulum_chart
     assert (d / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -81,10 +102,15 @@ def test_png_and_recommendation(pendulum_chart):
 def test_a_scene_from_the_command_line_moves_the_model(kanefmu, repo_root, tmp_path):
     # the torque drives the pendulum: the reference differs from the free swing
     r = chart(kanefmu, repo_root / PENDULUM, "--stop", "0.5", "--step", "0.01",
-              "--input", "T=2*(t<0.25)", "--rtols", "1e-6", "--methods", "bdf",
+              "--input", "T=2*(t<0.25) + sin(20*t)", "--rtols", "1e-5,1e-8", "--methods", "bdf",
               "--reference-csv", "ref.csv", "--png", "s.png", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "T = 2*(t<0.25)" in r.stdout
+    # CS and the reference hold the same input over the same steps: the error still follows
+    # the tolerance (an input a step early or late in either would leave a floor far above)
+    with open(tmp_path / "s.csv") as f:
+        errs = {float(x["rtol"]): float(x["error"]) for x in csv.DictReader(f) if x["kind"] == "cs"}
+    assert errs[1e-8] < errs[1e-5] / 30 and errs[1e-8] < 1e-5, errs
+    assert "T = 2*(t<0.25) + sin(20*t)" in r.stdout
     data = np.genfromtxt(tmp_path / "ref.csv", delimiter=",", names=True)
     k = np.sin(0.25)
     w = np.sqrt(9.81 / 0.5)
