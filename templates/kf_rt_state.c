@@ -11,7 +11,8 @@
  *       24     8  FNV-1a hash of the model's GUID
  *       32    24  nx, np, ni, ny, nz, nc (int32)
  *       56     4  fmi2Type of the instance that saved it
- *       60     4  reserved (0)
+ *       60     4  runtime flags: 1 = new inputs set since the last step, 2 = the explicit
+ *                 Runge-Kutta method was found too slow for the model (solver auto)
  *       64    24  state machine state, solver, toleranceDefined, stopTimeDefined,
  *                 a-step-was-made, status of the last step (int32)
  *       88    40  t, rtol, startTime, stopTime, lastSuccessfulTime (double)
@@ -22,10 +23,14 @@
  * instances of the same FMU on the same platform, as FMI 2.0 intends. Derived constants and
  * caches are not saved; they are recomputed. CVODE's history is not saved either: restoring
  * restarts CVODE, and saving restarts it too, so the run that saved and the run that
- * restored continue from the same start, bit for bit. */
+ * restored continue from the same start, bit for bit (the Runge-Kutta solver's carried step
+ * size is forgotten on both sides alike). */
+#include <math.h>
 #include <string.h>
 
 #include "kf_rt.h"
+
+const char* kfrt_real_name(unsigned vr); /* kf_rt_common.c */
 
 #define KF_STATE_MAGIC "KFMUST\r\n"
 #define KF_STATE_VERSION 1u
@@ -94,6 +99,7 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put32(b, 48, kf_nz);
   put32(b, 52, kf_nc);
   put32(b, 56, (int32_t)m->type);
+  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0));
   put32(b, 64, m->state);
   put32(b, 68, m->solver);
   put32(b, 72, m->tol_defined);
@@ -107,6 +113,50 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   putd(b, 120, m->last_ok_time);
   memcpy(b + KF_STATE_FIXED, m->r, 8u * ((size_t)kf_nreal + 1u));
   put64(b, n - 8, kfrt_hash(KF_HASH_SEED, b, n - 8));
+}
+
+/* the values a checksum cannot vouch for: each what fmi2SetupExperiment and fmi2SetReal would
+ * accept; 0 after logging the first that is not */
+static int check_values(kf_inst* m, const char* fn, const unsigned char* b) {
+  static const char* const names[] = {"time", "tolerance", "startTime", "stopTime",
+                                      "lastSuccessfulTime"};
+  const int tol_def = get32(b, 72), stop_def = get32(b, 76), have_step = get32(b, 80);
+  const int32_t last = get32(b, 84);
+  if ((tol_def != 0 && tol_def != 1) || (stop_def != 0 && stop_def != 1) ||
+      (have_step != 0 && have_step != 1) || last < (int32_t)fmi2OK || last > (int32_t)fmi2Pending) {
+    kfrt_error(m, "%s: FMU state holds an invalid flag or status", fn);
+    return 0;
+  }
+  for (int k = 0; k < 5; k++) {
+    const double v = getd(b, 88 + 8u * (size_t)k);
+    if (k == 3 && !stop_def) continue;
+    if (!isfinite(v) || (k == 1 && !(v > 0.0))) {
+      kfrt_error(m, "%s: FMU state holds %s = %g, not a %s", fn, names[k], v,
+                 k == 1 ? "positive number" : "finite time");
+      return 0;
+    }
+  }
+  if (stop_def && getd(b, 112) < getd(b, 104)) {
+    kfrt_error(m, "%s: FMU state holds stopTime %g before startTime %g", fn, getd(b, 112),
+               getd(b, 104));
+    return 0;
+  }
+  /* states, parameters and inputs (the derivatives and outputs are computed again) */
+  for (int v = 0; v < kf_vr_y; v++) {
+    if (v >= kf_vr_dx && v < kf_vr_p) continue;
+    const double x = getd(b, KF_STATE_FIXED + 8u * (size_t)v);
+    if (!isfinite(x)) {
+      kfrt_error(m, "%s: FMU state holds %s = %g, not a finite number", fn, kfrt_real_name((unsigned)v), x);
+      return 0;
+    }
+  }
+  const double hmax = getd(b, KF_STATE_FIXED + 8u * (size_t)KF_VR_MAX_STEP);
+  if (!isfinite(hmax) || hmax < 0.0 || (hmax > 0.0 && hmax < KF_MAX_STEP_MIN)) {
+    kfrt_error(m, "%s: FMU state holds %s = %g, not 0 or a step of at least %g s", fn,
+               KF_MAX_STEP_NAME, hmax, KF_MAX_STEP_MIN);
+    return 0;
+  }
+  return 1;
 }
 
 /* a serialized state this instance can restore; 0 after logging what is wrong */
@@ -149,11 +199,11 @@ static int check_blob(kf_inst* m, const char* fn, const unsigned char* b, size_t
   int allowed = m->type == fmi2ModelExchange ? me_states : cs_states;
   /* exactly one known bit */
   if (st <= 0 || (st & (st - 1)) != 0 || !(st & allowed) ||
-      (solver != KF_SOLVER_BDF && solver != KF_SOLVER_ADAMS)) {
+      (solver < KF_SOLVER_BDF || solver > KF_SOLVER_DIRK)) {
     kfrt_error(m, "%s: FMU state holds an invalid state machine state or solver", fn);
     return 0;
   }
-  return 1;
+  return check_values(m, fn, b);
 }
 
 static void read_blob(kf_inst* m, const unsigned char* b) {
@@ -168,6 +218,9 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->start_time = getd(b, 104);
   m->stop_time = getd(b, 112);
   m->last_ok_time = getd(b, 120);
+  m->new_inputs = (get32(b, 60) & 1) != 0;
+  m->ark_stiff = (get32(b, 60) & 2) != 0;
+  m->ark_h = 0.0;
   memcpy(m->r, b + KF_STATE_FIXED, 8u * ((size_t)kf_nreal + 1u));
   m->c_dirty = 1;
   kfrt_touch(m);
@@ -222,6 +275,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
   /* the saving run restarts CVODE here as a restoring run will */
   m->cv_reinit = 1;
   m->cv_inputs_only = 0;
+  m->ark_h = 0.0;
   return fmi2OK;
 }
 

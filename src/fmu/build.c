@@ -5,19 +5,18 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "fmu/zip.h"
-
-#ifndef KANEFMU_SOURCE_DIR
-#define KANEFMU_SOURCE_DIR "."
-#endif
 
 static const base_loc nowhere = {0};
 
@@ -44,7 +43,9 @@ static int is_c_identifier(const char* s) {
   return 1;
 }
 
-/* an installed kanefmu (<prefix>/bin/kanefmu) finds <prefix>/share/kanefmu/templates */
+/* kanefmu at <prefix>/bin (installed) or <build>/src (the build tree, where CMake links
+ * <build>/share/kanefmu to the sources) finds <exe>/../share/kanefmu/templates: one rule, and no
+ * path of the source tree is built into the tool */
 static const char* installed_templates(void) {
   static char dir[4096];
   static int done;
@@ -68,9 +69,7 @@ const char* fmu_templates_dir(const fmu_input* in) {
   if (in && in->templates_dir) return in->templates_dir;
   const char* e = getenv("KANEFMU_TEMPLATES");
   if (e && *e) return e;
-  const char* inst = installed_templates();
-  if (inst) return inst;
-  return KANEFMU_SOURCE_DIR "/templates";
+  return installed_templates();
 }
 
 /* first directory d of the list for which d/probe exists; env overrides */
@@ -207,9 +206,20 @@ fail:
   return -1;
 }
 
+static void sleep_ms(int ms) {
+  struct timespec ts = {ms / 1000, (long)(ms % 1000) * 1000000L};
+  while (nanosleep(&ts, &ts) != 0 && errno == EINTR) {
+  }
+}
+
+/* ---- signals: a build stopped by SIGINT/SIGTERM/SIGHUP cleans up first ---- */
+static volatile sig_atomic_t stop_signal;
+static void on_stop_signal(int sig) { stop_signal = sig; }
+
 /* ---- running the compiler ---- */
-/* runs argv, collecting stdout and stderr; returns the exit status, or -1 if it did not run */
-static int run(base_buf* output, const char* dir, char* const* argv) {
+/* runs argv in its own process group, collecting stdout and stderr; returns the exit status, or
+ * -1 if it did not run. A stop signal kills the group and returns -2. */
+static int run(base_buf* output, const char* dir, char* const* argv, const fmu_input* in) {
   int fd[2];
   if (pipe(fd) != 0) return -1;
   pid_t pid = fork();
@@ -219,6 +229,10 @@ static int run(base_buf* output, const char* dir, char* const* argv) {
     return -1;
   }
   if (pid == 0) {
+    setpgid(0, 0);
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGHUP, SIG_DFL);
     dup2(fd[1], 1);
     dup2(fd[1], 2);
     close(fd[0]);
@@ -231,9 +245,21 @@ static int run(base_buf* output, const char* dir, char* const* argv) {
     fprintf(stderr, "cannot run %s: %s\n", argv[0], strerror(errno));
     _exit(127);
   }
+  setpgid(pid, pid); /* also here: no window in which a signal finds the child in our group */
   close(fd[1]);
   char chunk[4096];
+  double t0 = base_now_ms();
+  int slow_said = 0;
   for (;;) {
+    if (stop_signal) break;
+    struct pollfd pf = {fd[0], POLLIN, 0};
+    int pr = poll(&pf, 1, 250);
+    if (pr < 0 && errno != EINTR) break;
+    if (!slow_said && in->progress && base_now_ms() - t0 > 10000) {
+      slow_said = 1;
+      in->progress(in->progress_ctx, "slow", -1);
+    }
+    if (pr <= 0) continue;
     ssize_t n = read(fd[0], chunk, sizeof chunk);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
@@ -241,6 +267,17 @@ static int run(base_buf* output, const char* dir, char* const* argv) {
   }
   close(fd[0]);
   int status;
+  if (stop_signal) {
+    /* SIGTERM first, so that the compiler removes its own temporary files; what is left of the
+     * group after 2 s is killed */
+    kill(-pid, SIGTERM);
+    for (int i = 0; i < 200 && waitpid(pid, &status, WNOHANG) == 0; i++) sleep_ms(10);
+    kill(-pid, SIGKILL);
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    for (int i = 0; i < 200 && kill(-pid, 0) == 0; i++) sleep_ms(10); /* the rest of the group */
+    return -2;
+  }
   while (waitpid(pid, &status, 0) < 0)
     if (errno != EINTR) return -1;
   if (WIFEXITED(status)) return WEXITSTATUS(status);
@@ -367,17 +404,63 @@ static int recipe_template_files(char*** out, const char* recipe) {
   return a.n;
 }
 
+int fmu_source_files(char*** files, base_diags* diags, const fmu_input* in) {
+  *files = NULL;
+  char* path = str_printf("%s/build-recipe.txt", fmu_templates_dir(in));
+  char* recipe = path ? fmu_read_file(diags, path, NULL) : NULL;
+  free(path);
+  if (!recipe) return -1;
+  char** all = NULL;
+  int n = recipe_template_files(&all, recipe);
+  free(recipe);
+  argv_list a = {0};
+  for (int i = 0; i < n; i++) {
+    size_t k = strlen(all[i]);
+    if (k > 2 && !strcmp(all[i] + k - 2, ".c")) argv_push(&a, str_printf("%s", all[i]));
+  }
+  fmu_recipe_free(all, n);
+  argv_push(&a, str_printf("model.c"));
+  *files = a.v;
+  return a.n;
+}
+
 /* ---- the build ---- */
+static base_code build(const char* out_path, base_diags* diags, const fmu_input* in);
+
 base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in) {
+  static const int sigs[3] = {SIGINT, SIGTERM, SIGHUP};
+  struct sigaction sa, old[3];
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  stop_signal = 0;
+  for (int i = 0; i < 3; i++) sigaction(sigs[i], &sa, &old[i]);
+  base_code rc = build(out_path, diags, in);
+  for (int i = 0; i < 3; i++) sigaction(sigs[i], &old[i], NULL);
+  int sig = stop_signal;
+  stop_signal = 0;
+  if (sig) raise(sig); /* everything is cleaned up: now as the caller would have had it */
+  return rc;
+}
+
+static base_code build(const char* out_path, base_diags* diags, const fmu_input* in) {
   if (!in || !is_c_identifier(in->model_identifier))
     return base_error(diags, BASE_ERR_INPUT, nowhere, "model identifier '%s' is not a C identifier",
                       in && in->model_identifier ? in->model_identifier : "(none)");
+  /* a text an earlier stage could not finish (the memory limit) is not packed half-written */
+  if (base_memory_exhausted())
+    return base_error(diags, BASE_ERR_MEMORY, nowhere, "cannot build the FMU: %s",
+                      base_oom_message());
   if (!in->model_c || !in->model_description)
     return base_error(diags, BASE_ERR_INPUT, nowhere,
                       "fmu_build needs model.c and "
                       "modelDescription.xml");
   const char* id = in->model_identifier;
   const char* tdir = fmu_templates_dir(in);
+  if (!tdir)
+    return base_error(diags, BASE_ERR_IO, nowhere,
+                      "the FMU runtime was not found: no share/kanefmu/templates beside the "
+                      "kanefmu command (set KANEFMU_TEMPLATES)");
   static const char* const inc_dirs[] = {"/usr/include", "/usr/local/include", NULL};
   static const char* const lib_dirs[] = {"/usr/lib/x86_64-linux-gnu", "/usr/local/lib",
                                          "/usr/lib64", "/usr/lib", NULL};
@@ -419,15 +502,9 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     rc = BASE_ERR_IO;
     goto done;
   }
-  /* fmi_headers/ beside templates/, else the source tree's */
+  /* fmi_headers/ beside templates/ */
   const char* fmi_env = getenv("KANEFMU_FMI_HEADERS");
   fmi_dir = fmi_env && *fmi_env ? str_printf("%s", fmi_env) : str_printf("%s/../fmi_headers", tdir);
-  char* probe = str_printf("%s/fmi2Functions.h", fmi_dir);
-  if (!file_exists(probe)) {
-    free(fmi_dir);
-    fmi_dir = str_printf("%s/fmi_headers", KANEFMU_SOURCE_DIR);
-  }
-  free(probe);
   char* fmi_abs = realpath(fmi_dir, NULL);
   free(fmi_dir);
   fmi_dir = fmi_abs;
@@ -490,7 +567,13 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     goto done_paths;
   }
   made_add(&made, str_printf("%s", so)); /* removed even if the compiler leaves half of it */
-  int status = run(&cc_out, tmpdir, args);
+  double t_cc = base_now_ms();
+  int status = stop_signal ? -2 : run(&cc_out, tmpdir, args, in);
+  if (status == -2) {
+    rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: build interrupted by signal %d", out_path,
+                    (int)stop_signal);
+    goto done_paths;
+  }
   if (status != 0 || !file_exists(so)) {
     char* msg = compiler_messages(cc_out.data, tmpdir);
     rc = base_error(diags, BASE_ERR_IO, nowhere,
@@ -499,6 +582,9 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     free(msg);
     goto done_paths;
   }
+
+  if (in->progress) in->progress(in->progress_ctx, "compile", base_now_ms() - t_cc);
+  double t_zip = base_now_ms();
 
   /* the archive, beside the output so that rename() is atomic */
   tmp_out = str_printf("%s.tmp-XXXXXX", out_path);
@@ -581,16 +667,32 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
     rvals[15] = so_name.data;
     int nr = fmu_recipe_expand(&rargs, diags, recipe, rvals, NULL, 0);
     base_buf readme = {0};
+    base_buf_printf(&readme, "Sources of the FMU %s, generated by kanefmu.\n\n", id);
+    base_buf_printf(&readme, "%s the generated model; ",
+                    in->model_h ? "model.c and model.h are" : "model.c is");
+    for (int c = 1, k = 0; c >= 0; c--) /* the .c files first, then the rest (fmi2.map) */
+      for (int i = 0; i < ntfiles; i++) {
+        size_t len = strlen(tfiles[i]);
+        int is_c = len > 2 && !strcmp(tfiles[i] + len - 2, ".c");
+        if (is_c == c) base_buf_printf(&readme, "%s%s", k++ ? ", " : "", tfiles[i]);
+      }
+    base_buf_puts(&readme, " are the FMI 2.0 runtime (Model Exchange and Co-Simulation with "
+                           "CVODE) and its link map, with the headers ");
+    for (int i = 0; i < ntheaders; i++)
+      base_buf_printf(&readme, "%s%s", i ? ", " : "", theaders[i]);
+    base_buf_puts(&readme, "; ");
+    for (int i = 0; i < nfheaders; i++)
+      base_buf_printf(&readme, "%s%s", i ? ", " : "", fheaders[i]);
     base_buf_printf(&readme,
-                    "Sources of the FMU %s, generated by kanefmu.\n\n"
-                    "model.c (and model.h) is the generated model; kf_rt_*.c is the FMI 2.0 "
-                    "runtime\n(Model Exchange and Co-Simulation with CVODE); build-recipe.txt is "
-                    "the command\nkanefmu used. To rebuild binaries/linux64/%s.so where "
-                    "SUNDIALS (with static,\n-fPIC libraries) is installed, run in this "
-                    "directory:\n\n ",
-                    id, id);
+                    " are the FMI 2.0 headers. build-recipe.txt is the command kanefmu used.\n\n"
+                    "modelDescription.xml lists the C files as <SourceFiles> of both interfaces. "
+                    "To rebuild\nbinaries/linux64/%s.so where SUNDIALS (with static, -fPIC "
+                    "libraries) is installed, run\nin this directory:\n\n ",
+                    id);
     for (int i = 0; i < nr; i++) base_buf_printf(&readme, " %s", rargs[i]);
-    base_buf_puts(&readme, "\n\nadjusting the SUNDIALS include and library directories.\n");
+    base_buf_puts(&readme, "\n\nadjusting the SUNDIALS include and library directories (an "
+                           "importer that compiles\nthe <SourceFiles> itself must link the same "
+                           "four SUNDIALS libraries and -lm).\n");
     fmu_recipe_free(rargs, nr > 0 ? nr : 0);
     base_buf_free(&so_name);
     if (nr < 0) rc = BASE_ERR_INPUT;
@@ -600,10 +702,14 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
   base_code zc = fmu_zip_close(z, diags);
   z = NULL;
   if (!rc) rc = zc;
+  if (!rc && stop_signal)
+    rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: build interrupted by signal %d", out_path,
+                    (int)stop_signal);
   if (!rc && rename(tmp_out, out_path) != 0)
     rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: cannot rename %s onto it: %s", out_path,
                     tmp_out, strerror(errno));
   if (!rc) tmp_out_made = 0;
+  if (!rc && in->progress) in->progress(in->progress_ctx, "zip", base_now_ms() - t_zip);
 
 done_paths:
   free(src_dir);

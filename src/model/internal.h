@@ -37,6 +37,26 @@ typedef struct {
 base_loc mdl_span_loc(const mdl_span* sp, int i);  /* for the model's ASTs */
 base_loc mdl_span_dloc(const mdl_span* sp, int i); /* for diagnostics */
 
+/* ---- positions of XML start tags in the raw text (read.c; urdf.c uses them too) ---- */
+/* where an element's start tag is: '<' and one past '>' (read.c keeps one in each element's
+ * _private before anything else reads the document) */
+typedef struct {
+  size_t start, end;
+} mdl_elpos;
+
+/* the next start tag from *cursor; it must be `qname` (start tags come in document order) */
+int mdl_xml_find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname,
+                           mdl_elpos* out);
+/* the raw value [*vs, *ve) of attribute `name` in a start tag (and where its name starts) */
+int mdl_xml_find_attr(const char* t, const mdl_elpos* p, const char* name, size_t* vs, size_t* ve,
+                      size_t* name_start);
+
+/* ---- URDF (urdf.c): a <robot> document converted into the text of a kanefmu model ---- */
+/* root: the <robot> element (an xmlNode*, indexed by read.c); appends the model's XML to out.
+ * Returns 0, or -1 with errors (file:line:col in the URDF) in d. */
+int mdl_urdf_convert(base_buf* out, void* root, const mdl_text* text, const mdl_urdf_options* o,
+                     base_diags* d);
+
 /* ---- lexer ---- */
 typedef enum {
   MDL_TOK_END,
@@ -129,9 +149,6 @@ void mdl_sym3_eig(double lam[3], const double a[6]);
 /* ---- the embedded schema (schema.c): the text of kanefmu-model.xsd ---- */
 /* returns a malloc'd copy of the embedded XSD text */
 char* mdl_schema_text(void);
-/* the schema text from dir/kanefmu-model.xsd when readable, else the embedded copy (read.c uses
- * KANEFMU_SCHEMA_DIR, so an installed binary away from the source tree falls back) */
-char* mdl_schema_load(const char* dir);
 
 /* ---- the model-wide name table (check.c) ---- */
 typedef enum {
@@ -204,6 +221,11 @@ typedef struct {
 /* resolves every name of e, types every node and checks the result has type `want`; `start` is
  * where the expression begins. Returns 0, or -1 after reporting one error. */
 int mdl_check_expr(mdl_reader* rd, mdl_ast* e, base_loc start, mdl_type want, const mdl_cx* cx);
+/* n constant values (a position, the inertia): each must evaluate to a finite number; the first
+ * that does not is an error at its place, named by `parts` ("x", "y", "z" or "Ixx", ...).
+ * Returns 0 when all are finite. */
+int mdl_check_finite(mdl_reader* rd, mdl_ast* const* e, int n, const char* what,
+                     const char* const* parts);
 /* the body whose axes are parallel to b's: climbs while joints have no rotation (-1 = N) */
 int mdl_frame_root(const mdl_model* m, int b);
 

@@ -38,16 +38,10 @@ enum {
   PAIR_MAX_ITEMS = 64
 };
 
-static int g_pair_cse = 1;
-
-/* not declared in tape.h (yet): pairwise CSE on (default) or off, for measurements */
-void sym_tape_set_pair_cse(int on);
-void sym_tape_set_pair_cse(int on) { g_pair_cse = on != 0; }
-
 /* grows arr (of cap elements) to hold need elements; clears ok on failure */
 #define VGROW(ok, arr, cap, need)                              \
   do {                                                         \
-    if ((need) > (cap)) {                                      \
+    if ((need) > (cap) || !(arr)) { /* never NULL: arr + 0 is defined */ \
       uint32_t nc_ = (cap) ? (cap) : 16;                       \
       while (nc_ < (need)) nc_ *= 2;                           \
       void* np_ = realloc((arr), (size_t)nc_ * sizeof *(arr)); \
@@ -1222,7 +1216,7 @@ static uint32_t ct_negate(ctb* b, uint32_t c) {
     return c;
   }
   if (d->type == CT_ADD) {
-    uint32_t* k = b->t->kid + d->kid;
+    uint32_t* k = b->t->kid ? b->t->kid + d->kid : NULL;
     char* op = b->t->kop + d->kid;
     uint32_t plus = 0;
     for (uint32_t i = 1; i < d->n; i++) {
@@ -1409,7 +1403,7 @@ static void ct_print(const printer* p, uint32_t c, int minprec) {
   base_buf* b = p->b;
   int paren = ct_prec(t, c) < minprec;
   if (paren) base_buf_putc(b, '(');
-  const uint32_t* k = t->kid + d->kid;
+  const uint32_t* k = t->kid ? t->kid + d->kid : NULL;
   switch (d->type) {
     case CT_LIT: put_lit(b, d->lit); break;
     case CT_SYM:
@@ -1492,7 +1486,7 @@ static double leaf_eval(sym_ctx* ctx, const sym_expr* s, const sym_env* env) {
 /* evaluates in the order the printed C does */
 static double ct_eval(const sym_tape* t, uint32_t c, const double* tmp, const sym_env* env) {
   const ctnode* d = &t->ct[c];
-  const uint32_t* k = t->kid + d->kid;
+  const uint32_t* k = t->kid ? t->kid + d->kid : NULL;
   switch (d->type) {
     case CT_LIT: return d->lit;
     case CT_SYM: return leaf_eval(t->ctx, d->sym, env);
@@ -1632,6 +1626,12 @@ static int schedule(ir* g, sym_tape* t, int nout, const int32_t* out_ir) {
 }
 
 sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
+  return sym_tape_build_opts(ctx, nout, outs, NULL);
+}
+
+sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
+                              const sym_tape_opts* opts) {
+  int pairs = !(opts && opts->no_pair_cse);
   sym_tape* t = calloc(1, sizeof *t);
   if (!t) return NULL;
   t->ctx = ctx;
@@ -1646,8 +1646,8 @@ sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
   for (uint32_t i = 0; g.ok && i < g.nid; i++) g.of_id[i] = -1;
   if (g.ok) lower_all(&g, nout, outs, out_ir);
   if (g.ok) alias_bypass(&g, nout, out_ir);
-  if (g.ok && g_pair_cse) pair_cse(&g, nout, out_ir);
-  if (g.ok && g_pair_cse) alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
+  if (g.ok && pairs) pair_cse(&g, nout, out_ir);
+  if (g.ok && pairs) alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
   int ok = g.ok && schedule(&g, t, nout, out_ir);
   free(g.nd);
   free(g.arg);
