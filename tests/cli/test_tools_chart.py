@@ -34,7 +34,7 @@ def pendulum_chart(kanefmu, repo_root, tmp_path_factory):
 
 def test_errors_fall_with_the_tolerance(pendulum_chart):
     _, _, rows = pendulum_chart
-    for method in ("BDF", "Adams"):
+    for method in ("BDF", "Adams", "auto"):
         pts = sorted((float(r["rtol"]), float(r["error"]), float(r["cpu_s"])) for r in rows
                      if r["kind"] == "cs" and r["method"] == method)
         assert [p[0] for p in pts] == sorted(RTOLS), method

@@ -378,7 +378,11 @@ def scaled_error(y, yref, scales):
 
 # ---- chart -------------------------------------------------------------------------------
 
-METHODS = {"bdf": (0, "BDF"), "adams": (1, "Adams")}
+# solver.method of the runtime (templates/kf_runtime_info.h, KF_SOLVER_*)
+METHODS = {"bdf": (0, "BDF"), "adams": (1, "Adams"), "auto": (2, "auto"), "erk": (3, "ERK"),
+           "dirk": (4, "DIRK")}
+CODES = {label: code for code, label in METHODS.values()}
+STYLES = {"BDF": "o-", "Adams": "s--", "auto": "^-.", "ERK": "v:", "DIRK": "D:"}
 
 
 def cmd_chart(args):
@@ -408,7 +412,7 @@ def cmd_chart(args):
         methods = [m.strip().lower() for m in args.methods.split(",")]
         for m in methods:
             if m not in METHODS:
-                raise ToolError(f"--methods: unknown method '{m}' (bdf, adams)")
+                raise ToolError(f"--methods: unknown method '{m}' ({', '.join(METHODS)})")
 
         tight = args.ref_rtol / 100
         yref, ycheck, nev, ref_cpu = tight_reference(base, scene, outputs, args.ref_rtol)
@@ -471,8 +475,7 @@ def recommend(ok, target):
 
 
 def describe(r):
-    code = 0 if r["method"] == "BDF" else 1
-    return (f"{r['method']} (solver.method = {code}), rtol {r['rtol']:g}, model {r['model']}: "
+    return (f"{r['method']} (solver.method = {CODES[r['method']]}), rtol {r['rtol']:g}, model {r['model']}: "
             f"error {r['error']:.2g}, {1e3 * r['cpu_s']:.3g} ms CPU per run")
 
 
@@ -516,7 +519,7 @@ def plot(path, rows, model_name, scene, target, rec, ref_err):
         pts.sort(key=lambda r: r["rtol"], reverse=True)
         x = [1e3 * r["cpu_s"] for r in pts]
         y = [r["error"] for r in pts]
-        ax.loglog(x, y, "o-" if method == "BDF" else "s--", label=f"{model}, CS {method}")
+        ax.loglog(x, y, STYLES[method], label=f"{model}, CS {method}")
         for r, xi, yi in zip(pts, x, y):
             ax.annotate(f"{math.log10(r['rtol']):.0f}", (xi, yi), textcoords="offset points",
                         xytext=(4, 3), fontsize=7)
@@ -563,7 +566,9 @@ def main(argv=None):
                    help="a simplified variant of the model (e.g. its *_small.xml); repeatable")
     c.add_argument("--rtols", default="1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9,1e-10",
                    help="relative tolerances of the sweep, comma-separated")
-    c.add_argument("--methods", default="bdf,adams", help="bdf, adams or both")
+    c.add_argument("--methods", default="bdf,adams,auto",
+                   help="solver.method values to chart, comma-separated: bdf, adams, auto (the "
+                        "FMU's default), erk, dirk (default bdf,adams,auto)")
     c.add_argument("--target-error", type=float, default=1e-3,
                    help="error (relative to each output's amplitude) the recommendation must reach")
     c.add_argument("--ref-rtol", type=float, default=1e-11,
