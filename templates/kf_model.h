@@ -10,6 +10,8 @@
  *
  * with x = (q_1..q_n, u_1..u_n). kf_vr_* below give the offsets. The runtime adds its own
  * settings after the model's reals (KF_VR_MAX_STEP) and as Integer value references (KF_IVR_*).
+ * kf_x_nominal are the states' nominals as modelDescription.xml gives them (absolute tolerance
+ * = rtol times the nominal); kf_default_tolerance is the DefaultExperiment tolerance.
  * Constants c are parameter-only subexpressions, recomputed by kf_constants whenever a parameter
  * changes, so the per-step functions never repeat them.
  */
@@ -37,6 +39,8 @@ extern const double kf_x_start[];   /* nx */
 extern const double kf_x_nominal[]; /* nx */
 extern const double kf_p_start[];   /* np */
 extern const double kf_in_start[];  /* ni */
+/* the model's DefaultExperiment tolerance: CVODE's relative tolerance when the importer sets none */
+extern const double kf_default_tolerance;
 /* names, for log messages: the same names modelDescription.xml gives, by value reference */
 extern const char* const kf_real_names[]; /* 2*nx + np + ni + ny */
 

@@ -157,6 +157,9 @@ int kfrt_eval_y(kf_inst* m, const char* fn);
 int kfrt_eval_z(kf_inst* m, const char* fn);
 void kfrt_touch(kf_inst* m); /* t, x, p or in changed: the caches are stale */
 int kfrt_all_finite(const double* v, int n, int* first_bad);
+/* the relative tolerance when the importer sets none: the model's DefaultExperiment tolerance
+ * (KF_DEFAULT_TOLERANCE should it be out of (0, 1)) */
+double kfrt_default_tolerance(void);
 /* start values into the Real array (Instantiate and Reset) */
 void kfrt_set_start_values(kf_inst* m);
 

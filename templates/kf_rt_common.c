@@ -174,6 +174,11 @@ int kfrt_eval_z(kf_inst* m, const char* fn) {
   return 1;
 }
 
+double kfrt_default_tolerance(void) {
+  const double tol = kf_default_tolerance;
+  return tol > 0.0 && tol < 1.0 ? tol : KF_DEFAULT_TOLERANCE;
+}
+
 void kfrt_set_start_values(kf_inst* m) {
   for (int i = 0; i < kf_nreal; i++) m->r[i] = 0.0;
   for (int i = 0; i < kf_nx; i++) m->x[i] = kf_x_start[i];
@@ -183,7 +188,7 @@ void kfrt_set_start_values(kf_inst* m) {
   m->solver = KF_SOLVER_START;
   m->t = 0.0;
   m->tol_defined = 0;
-  m->rtol = KF_DEFAULT_TOLERANCE;
+  m->rtol = kfrt_default_tolerance();
   m->start_time = 0.0;
   m->stop_defined = 0;
   m->stop_time = 0.0;
@@ -359,7 +364,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     return fmi2Error;
   }
   m->tol_defined = toleranceDefined ? 1 : 0;
-  m->rtol = toleranceDefined ? tolerance : KF_DEFAULT_TOLERANCE;
+  m->rtol = toleranceDefined ? tolerance : kfrt_default_tolerance();
   m->start_time = startTime;
   m->stop_defined = stopTimeDefined ? 1 : 0;
   m->stop_time = stopTime;

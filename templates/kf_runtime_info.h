@@ -130,7 +130,8 @@ static inline const char* kf_log_category_description(int i) {
   "while the inputs hold, ARKODE Runge-Kutta for steps with new inputs, 3 = ARKODE explicit " \
   "Runge-Kutta, 4 = ARKODE implicit Runge-Kutta (DIRK)"
 
-/* relative tolerance of CVODE when fmi2SetupExperiment defines none; absolute tolerance of
+/* relative tolerance when fmi2SetupExperiment defines none and the model's own
+ * DefaultExperiment tolerance (kf_default_tolerance) is not in (0, 1); absolute tolerance of
  * state i is rtol * |nominal_i| (1 where the nominal is 0) */
 #define KF_DEFAULT_TOLERANCE 1e-6
 #define KF_DEFAULT_TOLERANCE_STR "1e-6"

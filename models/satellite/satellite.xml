@@ -87,5 +87,14 @@
   <output name="wx" unit="rad/s" value="dot(angvel(bus), bus.x)" description="bus angular rate, b1"/>
   <output name="wy" unit="rad/s" value="dot(angvel(bus), bus.y)" description="bus angular rate, b2"/>
   <output name="wz" unit="rad/s" value="dot(angvel(bus), bus.z)" description="bus angular rate, b3"/>
+  <!-- typical magnitudes in a slew with motor torques of a few mN.m: the absolute tolerance of
+       each state is the relative tolerance times its nominal (the boom moves by microradians) -->
+  <nominal name="q_x" value="1e-2"/> <nominal name="q_y" value="1e-2"/> <nominal name="q_z" value="1e-2"/>
+  <nominal name="q_phi" value="1e-2"/> <nominal name="q_theta" value="1e-2"/> <nominal name="q_psi" value="1e-2"/>
+  <nominal name="q_E" value="1e-6"/> <nominal name="q_F" value="1e-6"/>
+  <nominal name="u_x" value="1e-4"/> <nominal name="u_y" value="1e-4"/> <nominal name="u_z" value="1e-4"/>
+  <nominal name="u_phi" value="1e-4"/> <nominal name="u_theta" value="1e-4"/> <nominal name="u_psi" value="1e-4"/>
+  <nominal name="u_C" value="1e-2"/> <nominal name="u_D" value="1e-2"/>
+  <nominal name="u_E" value="1e-6"/> <nominal name="u_F" value="1e-6"/>
   <experiment start="0" stop="10" step="0.01" tolerance="1e-8"/>
 </model>

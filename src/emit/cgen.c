@@ -245,8 +245,12 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
     v[n + i] = m->u_start ? m->u_start[i] : 0.0;
   }
   print_doubles(out, "kf_x_start", nx, v);
-  for (int i = 0; i < nx; i++) v[i] = 1.0;
+  for (int i = 0; i < n; i++) {
+    v[i] = mdl_state_nominal(m, 0, i);
+    v[n + i] = mdl_state_nominal(m, 1, i);
+  }
   print_doubles(out, "kf_x_nominal", nx, v);
+  base_buf_printf(out, "const double kf_default_tolerance = %.17g;\n", m->tolerance);
   for (int k = 0; k < np; k++) v[k] = m->params[k].value;
   print_doubles(out, "kf_p_start", np, v);
   for (int k = 0; k < ni; k++) v[k] = m->inputs[k].start;
@@ -372,8 +376,9 @@ void emit_vartable_for_model(emit_vartable* t, base_arena* arena, const mb_syste
     snprintf(name, sizeof name, "q_%s", d->name);
     snprintf(desc, sizeof desc, "generalized coordinate: %s of body %s", d->is_rotation ? "rotation" : "translation",
              m->bodies[d->body].name);
-    emit_vartable_add_state(t, name, d->is_rotation ? "rad" : "m", desc,
-                            m->q_start ? m->q_start[i] : 0.0);
+    int iv = emit_vartable_add_state(t, name, d->is_rotation ? "rad" : "m", desc,
+                                     m->q_start ? m->q_start[i] : 0.0);
+    if (iv >= 0) emit_vartable_set_nominal(t, iv, mdl_state_nominal(m, 0, i));
   }
   for (int i = 0; i < s->n; i++) {
     const mdl_dof* d = &m->dofs[i];
@@ -388,8 +393,9 @@ void emit_vartable_for_model(emit_vartable* t, base_arena* arena, const mb_syste
                  : "rate of the joint translation";
     snprintf(name, sizeof name, "u_%s", d->name);
     snprintf(desc, sizeof desc, "generalized speed: %s of body %s", what, m->bodies[d->body].name);
-    emit_vartable_add_state(t, name, d->is_rotation ? "rad/s" : "m/s", desc,
-                            m->u_start ? m->u_start[i] : 0.0);
+    int iv = emit_vartable_add_state(t, name, d->is_rotation ? "rad/s" : "m/s", desc,
+                                     m->u_start ? m->u_start[i] : 0.0);
+    if (iv >= 0) emit_vartable_set_nominal(t, iv, mdl_state_nominal(m, 1, i));
   }
   emit_vartable_add_derivatives(t);
   for (int k = 0; k < m->nparams; k++) {

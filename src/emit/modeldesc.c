@@ -138,6 +138,7 @@ static void md_variable(md_writer* m, const emit_var* v) {
     if (v->unit) md_attr(m, "unit", v->unit);
     if (v->has_min) md_attr_double(m, "min", v->min);
     if (v->has_max) md_attr_double(m, "max", v->max);
+    if (v->has_nominal) md_attr_double(m, "nominal", v->nominal);
     if (v->has_start) md_attr_double(m, "start", v->start);
     if (v->derivative_of >= 0) md_attr_int(m, "derivative", v->derivative_of + 1);
   } else {

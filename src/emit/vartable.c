@@ -99,6 +99,12 @@ int emit_vartable_add_state(emit_vartable* t, const char* name, const char* unit
   return i;
 }
 
+void emit_vartable_set_nominal(emit_vartable* t, int i, double nominal) {
+  if (i < 0 || i >= t->nvars || t->vars[i].kind != EMIT_KIND_STATE) return;
+  t->vars[i].has_nominal = 1;
+  t->vars[i].nominal = nominal;
+}
+
 void emit_vartable_add_derivatives(emit_vartable* t) {
   if (!layout_ok(t, EMIT_KIND_DERIVATIVE)) return;
   int n = t->nvars;
@@ -295,6 +301,9 @@ base_code emit_vartable_check(base_diags* diags, const emit_vartable* t) {
     if (forbid_start && v->has_start)
       return base_error(diags, BASE_ERR_INPUT, nowhere, "variable '%s' must not have a start value",
                         v->name);
+    if (v->has_nominal && !(v->nominal > 0.0 && isfinite(v->nominal)))
+      return base_error(diags, BASE_ERR_INPUT, nowhere,
+                        "variable '%s': nominal is not a positive finite number", v->name);
     if (v->has_start && !isfinite(v->start))
       return base_error(diags, BASE_ERR_INPUT, nowhere, "variable '%s': start value is not finite",
                         v->name);

@@ -68,6 +68,8 @@ typedef struct {
   double start; /* Real start, or the Integer start (integral) */
   int has_min, has_max;
   double min, max;
+  int has_nominal;
+  double nominal; /* Real, > 0: states (their absolute tolerance is rtol times it) */
   const char* unit;        /* NULL: none (Real only) */
   const char* description; /* NULL: none */
   int derivative_of;       /* derivatives: table index of the state; -1 otherwise */
@@ -120,6 +122,9 @@ void emit_vartable_init(emit_vartable* t, base_arena* arena, const char* model_n
  * runtime implements (e.g. parameters are tunable) */
 int emit_vartable_add_state(emit_vartable* t, const char* name, const char* unit,
                             const char* description, double start);
+/* the nominal of state i (table index): written to modelDescription.xml, and the runtime's
+ * kf_x_nominal gives CVODE's absolute tolerances from the same value */
+void emit_vartable_set_nominal(emit_vartable* t, int i, double nominal);
 /* one der(x) per state added so far, unit derived from the state's (emit_unit_per_second) */
 void emit_vartable_add_derivatives(emit_vartable* t);
 int emit_vartable_add_parameter(emit_vartable* t, const char* name, const char* unit,

@@ -144,6 +144,8 @@ typedef struct {
   base_arena arena;    /* owns everything above */
   double* q_start;     /* ndofs: start values of the coordinates (<initial>; default 0) */
   double* u_start;     /* ndofs: start values of the speeds */
+  double* q_nominal;   /* ndofs: nominals of the coordinates (<nominal>; 0 where none is given) */
+  double* u_nominal;   /* ndofs: nominals of the speeds */
 } mdl_model;
 
 /* reads, schema-validates and checks a model file. Returns NULL with errors in diags on any
@@ -152,6 +154,10 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags);
 /* the same from a string (tests); `path` is used in messages */
 mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags);
 void mdl_free(mdl_model* m);
+
+/* the nominal of coordinate (speed = 0) or speed (1) i: the model's <nominal>, else the
+ * magnitude of its start value where that is not 0, else 1 */
+double mdl_state_nominal(const mdl_model* m, int speed, int i);
 
 /* evaluates a scalar AST that uses numbers and parameters only (NAN if it uses anything else) */
 double mdl_eval_const(const mdl_model* m, const mdl_ast* e);

@@ -29,6 +29,8 @@ typedef struct {
   xmlNode *gravity_el, *experiment_el, *root;
   xmlNode** small_el;
   xmlNode** initial_el;
+  xmlNode** nominal_el;
+  int nnominal_el;
   int nsmall_el, ninitial_el, nuser_points;
   const xmlNode* last_node; /* schema errors: one per element and attribute */
   char last_attr[128];
@@ -717,6 +719,8 @@ static void declare_all(reader* rd) {
       m->noutputs++;
     else if (is(c, "initial"))
       rd->ninitial_el++;
+    else if (is(c, "nominal"))
+      rd->nnominal_el++;
     else if (is(c, "small")) {
       rd->nsmall_el++;
       nsmall += count_words_attr(rd, c, "names");
@@ -741,6 +745,10 @@ static void declare_all(reader* rd) {
   m->q_start = alloc_array(rd, ndof, sizeof *m->q_start);
   m->u_start = alloc_array(rd, ndof, sizeof *m->u_start);
   for (int i = 0; i < ndof && m->q_start && m->u_start; i++) m->q_start[i] = m->u_start[i] = 0;
+  m->q_nominal = alloc_array(rd, ndof, sizeof *m->q_nominal);
+  m->u_nominal = alloc_array(rd, ndof, sizeof *m->u_nominal);
+  for (int i = 0; i < ndof && m->q_nominal && m->u_nominal; i++)
+    m->q_nominal[i] = m->u_nominal[i] = 0;
   rd->param_el = alloc_array(rd, m->nparams, sizeof *rd->param_el);
   rd->body_el = alloc_array(rd, m->nbodies, sizeof *rd->body_el);
   rd->point_el = alloc_array(rd, rd->nuser_points, sizeof *rd->point_el);
@@ -748,6 +756,7 @@ static void declare_all(reader* rd) {
   rd->output_el = alloc_array(rd, m->noutputs, sizeof *rd->output_el);
   rd->small_el = alloc_array(rd, rd->nsmall_el, sizeof *rd->small_el);
   rd->initial_el = alloc_array(rd, rd->ninitial_el, sizeof *rd->initial_el);
+  rd->nominal_el = alloc_array(rd, rd->nnominal_el, sizeof *rd->nominal_el);
 
   /* N's origin, then each body's origin and mass center, then the points of the file */
   base_loc rloc = el_loc(rd, rd->root);
@@ -757,7 +766,7 @@ static void declare_all(reader* rd) {
   n0->loc = rloc;
   for (int k = 0; k < 3; k++) n0->at[k] = num_node(rd, 0, rloc);
 
-  int ip = 0, ii = 0, ib = 0, ipt = 0, il = 0, io = 0, is_ = 0, iin = 0;
+  int ip = 0, ii = 0, ib = 0, ipt = 0, il = 0, io = 0, is_ = 0, iin = 0, inom = 0;
   m->ndofs = 0;
   for (xmlNode* c = rd->root->children; c; c = c->next) {
     if (c->type != XML_ELEMENT_NODE) continue;
@@ -835,6 +844,8 @@ static void declare_all(reader* rd) {
       rd->small_el[is_++] = c;
     } else if (is(c, "initial")) {
       rd->initial_el[iin++] = c;
+    } else if (is(c, "nominal")) {
+      rd->nominal_el[inom++] = c;
     }
   }
 }
@@ -1237,38 +1248,54 @@ static const mdl_name* state_ref(reader* rd, const char* name, base_loc l, const
   return nm;
 }
 
-/* start values of states: constants, evaluated with the parameters' values */
-static void read_initial(reader* rd) {
+/* start values (<initial>) or nominals (<nominal>, > 0) of states: constants, evaluated with
+ * the parameters' values */
+static void read_state_values(reader* rd, xmlNode** els, int nels, const char* el_name,
+                              double* q_dst, double* u_dst) {
   mdl_model* m = rd->r.m;
+  const int nominal = q_dst == m->q_nominal;
+  const char* what = nominal ? "nominal" : "initial value";
   xmlNode** first_q = alloc_array(rd, m->ndofs, sizeof *first_q);
   xmlNode** first_u = alloc_array(rd, m->ndofs, sizeof *first_u);
   for (int i = 0; i < m->ndofs && first_q && first_u; i++) first_q[i] = first_u[i] = NULL;
-  for (int k = 0; k < rd->ninitial_el; k++) {
-    xmlNode* el = rd->initial_el[k];
+  for (int k = 0; k < nels; k++) {
+    xmlNode* el = els[k];
     const char* name = attr_str(rd, el, "name", "");
-    const mdl_name* nm =
-        state_ref(rd, name, attr_loc(rd, el, "name"), "initial", "have initial values");
-    if (!nm || !first_q || !first_u) continue;
+    const mdl_name* nm = state_ref(rd, name, attr_loc(rd, el, "name"), el_name,
+                                   nominal ? "have nominals" : "have initial values");
+    if (!nm || !first_q || !first_u || !q_dst || !u_dst) continue;
     int speed = nm->kind == MDL_NK_SPEED;
     xmlNode** first = speed ? &first_u[nm->index] : &first_q[nm->index];
     if (*first) {
       mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "name"),
-              "initial: '%s' is given twice (first at line %d)", name, el_loc(rd, *first).line);
+              "%s: '%s' is given twice (first at line %d)", el_name, name,
+              el_loc(rd, *first).line);
       continue;
     }
     *first = el;
-    mdl_cx cx = cx_make(whatf(rd, "initial value of '%s'", name), 0);
+    mdl_cx cx = cx_make(whatf(rd, nominal ? "nominal of '%s'" : "initial value of '%s'", name), 0);
     mdl_ast* e;
     base_loc st;
     if (expr_attr(rd, el, "value", 1, MDL_SCALAR, &cx, &e, &st) <= 0) continue;
     double v = mdl_eval_const(m, e);
     if (!isfinite(v)) {
-      mdl_err(&rd->r, BASE_ERR_MATH, st, "initial value of '%s' is not a finite number (%g)", name,
-              v);
+      mdl_err(&rd->r, BASE_ERR_MATH, st, "%s of '%s' is not a finite number (%g)", what, name, v);
       continue;
     }
-    (speed ? m->u_start : m->q_start)[nm->index] = v;
+    if (nominal && !(v > 0.0)) {
+      mdl_err(&rd->r, BASE_ERR_MATH, st, "nominal of '%s' must be positive (it is %g)", name, v);
+      continue;
+    }
+    (speed ? u_dst : q_dst)[nm->index] = v;
   }
+}
+
+double mdl_state_nominal(const mdl_model* m, int speed, int i) {
+  const double* given = speed ? m->u_nominal : m->q_nominal;
+  const double* start = speed ? m->u_start : m->q_start;
+  if (given && given[i] > 0.0) return given[i];
+  if (start && start[i] != 0.0) return fabs(start[i]);
+  return 1.0;
 }
 
 static void read_rest(reader* rd) {
@@ -1385,7 +1412,10 @@ mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags
   read_points(&rd);
   read_loads(&rd);
   read_rest(&rd);
-  read_initial(&rd);
+  read_state_values(&rd, rd.initial_el, rd.ninitial_el, "initial", rd.r.m->q_start,
+                    rd.r.m->u_start);
+  read_state_values(&rd, rd.nominal_el, rd.nnominal_el, "nominal", rd.r.m->q_nominal,
+                    rd.r.m->u_nominal);
   if (diags->nerrors > nerr0) goto fail;
   xmlFreeDoc(rd.doc);
   mdl_names_free(&rd.r.names);

@@ -6,12 +6,13 @@
  * of the Co-Simulation runtime), N fixed substeps per communication step, the inputs held over
  * each step exactly as the Co-Simulation master holds them.
  *
- *   cs_master [-s SOLVER] [-m MAXSTEP] SO GUID MODE T_END H PROFILE A1 A2 VR_IN1 VR_IN2 OUT.bin
- *             VR_OUT...
+ *   cs_master [-s SOLVER] [-m MAXSTEP -M VR] [-p VR=VALUE]... SO GUID MODE T_END H PROFILE A1 A2
+ *             VR_IN1 VR_IN2 OUT.bin VR_OUT...
  *
  * MODE: a relative tolerance (Co-Simulation, fmi2SetupExperiment's tolerance), "cs" (CS with no
  * tolerance defined: the FMU's default) or rk4:N (the reference). -s sets solver.method
- * (Integer vr 0), -m solver.maxStep (Real vr MAXSTEP_VR given as -M), both CS only.
+ * (Integer vr 0), -m solver.maxStep (Real vr MAXSTEP_VR given as -M), both CS only; -p sets a
+ * Real parameter before initialization (up to 16).
  * PROFILE, with s the sign/shape and A1, A2 the amplitudes of the two inputs:
  *   bangbang  s = +1 for t < T_END/2, -1 after (the inputs change once)
  *   sine      s = sin(2 pi t / T_END), a new value every step
@@ -58,11 +59,17 @@ int main(int argc, char** argv) {
   int solver = -1;
   double max_step = -1.0;
   fmi2ValueReference max_step_vr = 0;
-  int ai = 1;
+  int ai = 1, np = 0;
+  fmi2ValueReference pvr[16];
+  double pval[16];
   while (ai + 1 < argc && argv[ai][0] == '-') {
     if (!strcmp(argv[ai], "-s")) solver = atoi(argv[ai + 1]);
     else if (!strcmp(argv[ai], "-m")) max_step = atof(argv[ai + 1]);
     else if (!strcmp(argv[ai], "-M")) max_step_vr = (fmi2ValueReference)atoi(argv[ai + 1]);
+    else if (!strcmp(argv[ai], "-p") && np < 16 && strchr(argv[ai + 1], '=')) {
+      pvr[np] = (fmi2ValueReference)atoi(argv[ai + 1]);
+      pval[np++] = atof(strchr(argv[ai + 1], '=') + 1);
+    }
     else break;
     ai += 2;
   }
@@ -102,6 +109,7 @@ int main(int argc, char** argv) {
   if (solver >= 0 && a.SetInteger(c, &svr, 1, &solver) != fmi2OK) fail("solver.method", 0);
   if (max_step >= 0.0 && a.SetReal(c, &max_step_vr, 1, &max_step) != fmi2OK)
     fail("solver.maxStep", 0);
+  if (np > 0 && a.SetReal(c, pvr, (size_t)np, pval) != fmi2OK) fail("parameters", 0);
   if (a.SetupExperiment(c, tol_defined, rtol, 0.0, fmi2False, 0.0) != fmi2OK ||
       a.EnterInitializationMode(c) != fmi2OK || a.ExitInitializationMode(c) != fmi2OK)
     fail("start", 0);

@@ -25,6 +25,7 @@ const char kf_model_name[] = "pd_controller";
 /* C has no empty arrays: the unused blocks hold one element */
 const double kf_x_start[] = {0.0};
 const double kf_x_nominal[] = {1.0};
+const double kf_default_tolerance = 1e-6;
 /* Kp_clock, Kd_clock, Kp_camera, Kd_camera, clock_setpoint, camera_setpoint */
 const double kf_p_start[] = {3500.0, 20.0, 3500.0, 20.0, 0.0, 0.0};
 const double kf_in_start[] = {0.0, 0.0, 0.0, 0.0};

@@ -145,6 +145,7 @@ _KNOWN = {
     "moment": {"name", "body", "vector", "reaction", "description"},
     "small": {"names"},
     "initial": {"name", "value"},
+    "nominal": {"name", "value"},  # a tolerance scale for the FMU: no part of the dynamics
     "output": {"name", "value", "unit", "description"},
     "experiment": {"start", "stop", "step", "tolerance"},
 }
@@ -271,6 +272,8 @@ def _read(root, path):
         elif tag == "initial":
             initial.append((_attr(el, "name", required=True),
                             _expr(_attr(el, "value", required=True))))
+        elif tag == "nominal":
+            pass
         elif tag == "experiment":
             if experiment:
                 raise ModelError("experiment given twice")

@@ -15,6 +15,7 @@ const char kf_model_name[] = "null";
 /* C has no empty arrays: the unused blocks hold one element */
 const double kf_x_start[] = {1.0};
 const double kf_x_nominal[] = {1.0};
+const double kf_default_tolerance = 1e-6;
 const double kf_p_start[] = {0.0};
 const double kf_in_start[] = {0.0};
 const char* const kf_real_names[] = {"x", "der(x)"};

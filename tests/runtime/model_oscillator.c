@@ -27,6 +27,7 @@ const char kf_model_name[] = "oscillator";
 
 const double kf_x_start[] = {1.0, 0.0};
 const double kf_x_nominal[] = {1.0, 1.0};
+const double kf_default_tolerance = 1e-6;
 /* w_pos, w_neg, zeta, t_nan */
 const double kf_p_start[] = {2.0, 2.0, 0.0, 1e30};
 const double kf_in_start[] = {0.0};

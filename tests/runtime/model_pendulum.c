@@ -26,6 +26,7 @@ const char kf_model_name[] = "pendulum";
 
 const double kf_x_start[] = {0.3, 3.0};
 const double kf_x_nominal[] = {1.0, 1.0};
+const double kf_default_tolerance = 1e-6;
 /* L, d, g, q_stop, k_stop */
 const double kf_p_start[] = {1.0, 0.1, 9.81, 0.8, 500.0};
 const double kf_in_start[] = {0.0};

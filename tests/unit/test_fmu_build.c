@@ -21,6 +21,7 @@ static const char* model_c =
     "const char kf_model_name[] = \"decay\";\n"
     "const double kf_x_start[] = {1.0};\n"
     "const double kf_x_nominal[] = {1.0};\n"
+    "const double kf_default_tolerance = 1e-6;\n"
     "const double kf_p_start[] = {DECAY_K};\n"
     "const double kf_in_start[] = {0.0};\n"
     "const char* const kf_real_names[] = {\"x\", \"der(x)\", \"k\", \"y\"};\n"

@@ -273,6 +273,43 @@ static void test_loads_small_experiment(void) {
   }
 }
 
+/* <nominal>: typical magnitudes of states, positive constants; the default where none is
+ * given is the magnitude of the start value, else 1 (mdl_state_nominal) */
+static void test_nominal(void) {
+  {
+    base_diags d = {0};
+    mdl_model* m = mdl_read_string(
+        MODEL("  <parameter name='k' value='0.25'/>\n" BODIES
+              "  <nominal name='q_b' value='1e-3*k'/>\n  <nominal name='u_a' value='20'/>\n"
+              "  <initial name='q_a' value='-3'/>\n"),
+        "t.xml", &d);
+    CHECK(m && d.n == 0 && m->q_nominal && m->u_nominal);
+    if (m && m->q_nominal && m->u_nominal) {
+      CHECK_NEAR(m->q_nominal[1], 2.5e-4, 1e-19);
+      CHECK(m->u_nominal[0] == 20 && m->q_nominal[0] == 0 && m->u_nominal[1] == 0);
+      CHECK_NEAR(mdl_state_nominal(m, 0, 1), 2.5e-4, 1e-19); /* given */
+      CHECK(mdl_state_nominal(m, 0, 0) == 3);                 /* |start| */
+      CHECK(mdl_state_nominal(m, 1, 1) == 1);                 /* start 0: 1 */
+      CHECK(mdl_state_nominal(m, 1, 0) == 20);
+    }
+    mdl_free(m);
+    base_diags_free(&d);
+  }
+  EXPECT_ERROR(MODEL(BODIES "  <nominal name='q_a' value='0.0'/>\n"), "0.0'",
+               "nominal of 'q_a' must be positive (it is 0)");
+  EXPECT_ERROR(MODEL(BODIES "  <nominal name='q_a' value='-1e-3'/>\n"), "-1e-3",
+               "nominal of 'q_a' must be positive (it is -0.001)");
+  EXPECT_ERROR(MODEL(BODIES "  <nominal name='u_b' value='1'/>\n  <nominal name='u_b' value='2'/>\n"),
+               "u_b' value='2'", "nominal: 'u_b' is given twice (first at line");
+  EXPECT_ERROR(MODEL(BODIES "  <parameter name='k' value='1'/>\n  <nominal name='k' value='1'/>\n"),
+               "k' value='1'/>\n</",
+               "nominal: 'k' is a parameter; only coordinates q_<dof> and speeds u_<dof> have "
+               "nominals");
+  EXPECT_ERROR(MODEL(BODIES "  <nominal name='q_a' value='1 + q_b'/>\n"), "q_b'",
+               "nominal of 'q_a' must be constant (numbers and parameters), but uses "
+               "coordinate 'q_b'");
+}
+
 /* <initial>: start values of coordinates and speeds, constants of numbers and parameters */
 static void test_initial(void) {
   {
@@ -517,6 +554,7 @@ int main(void) {
   test_mass_and_inertia();
   test_loads_small_experiment();
   test_initial();
+  test_nominal();
   test_positions();
   test_schema_location();
   test_file();

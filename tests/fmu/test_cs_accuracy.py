@@ -1,0 +1,188 @@
+"""Co-Simulation of the spacecraft (models/satellite) against the exact zero-order-hold
+solution of the same sampled inputs: classical RK4 on the FMU's own Model Exchange interface
+(fmi2GetDerivatives only, none of the CS runtime), 2 substeps per 1 ms communication step, the
+inputs held over each step as the master holds them. Per state, the largest error over the run
+relative to the state's largest magnitude must be within 100x the tolerance at rtol 1e-6, the
+boom angles (microradians) included: each state's absolute tolerance is rtol times the nominal
+the model gives it (<nominal>, written to modelDescription.xml). Also: the nominals reach
+modelDescription.xml and fmi2GetNominalsOfContinuousStates, and a CS instance without a
+tolerance from the importer integrates at the model's DefaultExperiment tolerance."""
+
+import ctypes
+import math
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+
+from fmu_models import MODELS, build
+
+H = 1e-3
+T_END = 6.0
+AMP = (0.0025, 0.0015)  # N.m, clock and camera motor
+
+
+def profile(name, k, n, rng):
+    """the shape of the torques at step k of n"""
+    if name == "sine":
+        return math.sin(2 * math.pi * k / n)
+    s = 1.0 if k < n // 2 else -1.0
+    if name == "dither":
+        s += 0.2 * (rng.random() - 0.5)
+    return s
+
+
+@pytest.fixture(scope="module")
+def sat(kanefmu, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cs_accuracy")
+    fmu = build(kanefmu, MODELS / "satellite" / "satellite.xml", tmp / "satellite.fmu")
+    md = read_model_description(str(fmu))
+    d = extract(str(fmu), str(tmp / "x"))
+    return md, d
+
+
+def new(md, d, cls, name):
+    mi = md.coSimulation.modelIdentifier if cls is FMU2Slave else md.modelExchange.modelIdentifier
+    f = cls(guid=md.guid, unzipDirectory=d, modelIdentifier=mi, instanceName=name)
+    f.instantiate()
+    return f
+
+
+def states(md):
+    return [v for v in md.modelVariables if v.valueReference < len(md.derivatives)
+            and v.causality == "local" and not v.name.startswith("der(")]
+
+
+def inputs_per_step(name, n):
+    rng = np.random.default_rng(7)
+    s = np.array([profile(name, k, n, rng) for k in range(n)])
+    return np.column_stack([AMP[0] * s, AMP[1] * s])
+
+
+def rk4_zoh(md, d, u, sub=2):
+    """states after every step: RK4 on fmi2GetDerivatives, u[k] held over step k"""
+    m = new(md, d, FMU2Model, "rk4")
+    vin = [md.modelVariables[i].valueReference for i, v in enumerate(md.modelVariables)
+           if v.causality == "input"]
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    m.newDiscreteStates()
+    m.enterContinuousTimeMode()
+    nx = len(md.derivatives)
+    xc, dxc = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
+    m.getContinuousStates(xc, nx)
+    x = np.array(xc)
+    out = np.empty((len(u) + 1, nx))
+    out[0] = x
+    dt = H / sub
+
+    def f(t, y):
+        m.setTime(t)
+        xc[:] = y
+        m.setContinuousStates(xc, nx)
+        m.getDerivatives(dxc, nx)
+        return np.array(dxc)
+
+    for k in range(len(u)):
+        m.setReal(vin, list(u[k]))
+        t = k * H
+        for j in range(sub):
+            ts = t + j * dt
+            k1 = f(ts, x)
+            k2 = f(ts + dt / 2, x + dt / 2 * k1)
+            k3 = f(ts + dt / 2, x + dt / 2 * k2)
+            k4 = f(ts + dt, x + dt * k3)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out[k + 1] = x
+    m.terminate()
+    m.freeInstance()
+    return out
+
+
+def cs_run(md, d, u, rtol):
+    s = new(md, d, FMU2Slave, "cs")
+    vin = [v.valueReference for v in md.modelVariables if v.causality == "input"]
+    vx = [v.valueReference for v in states(md)]
+    s.setupExperiment(tolerance=rtol, startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    out = np.empty((len(u) + 1, len(vx)))
+    out[0] = s.getReal(vx)
+    for k in range(len(u)):
+        s.setReal(vin, list(u[k]))
+        s.doStep(k * H, H)
+        out[k + 1] = s.getReal(vx)
+    s.terminate()
+    s.freeInstance()
+    return out
+
+
+@pytest.mark.parametrize("name", ["sine", "dither", "bangbang"])
+def test_every_state_within_100_rtol(sat, name):
+    """each state's relative error <= 100 rtol at rtol 1e-6: inputs new at every 1 ms step
+    (sine, dither: ARKODE) or held but for one switch (bangbang: CVODE)"""
+    md, d = sat
+    n = int(round(T_END / H))
+    u = inputs_per_step(name, n)
+    ref = rk4_zoh(md, d, u)
+    y = cs_run(md, d, u, 1e-6)
+    names = [v.name for v in states(md)]
+    rel = np.abs(y - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    bad = {nm: f"{r:.1e}" for nm, r in zip(names, rel) if not r <= 100 * 1e-6}
+    assert not bad, f"{name}: states off by more than 100 rtol (relative to their amplitude): {bad}"
+    # the boom does move, by microradians: the check covers it
+    for b in ("q_E", "q_F"):
+        assert 1e-8 < np.abs(ref[:, names.index(b)]).max() < 1e-4
+
+
+def test_nominals_reach_the_fmu(sat):
+    """the model's <nominal> in modelDescription.xml and from the ME interface; a state
+    without one has the default 1"""
+    md, d = sat
+    nom = {v.name: float(v.nominal) if v.nominal is not None else None for v in states(md)}
+    assert nom["q_E"] == 1e-6 and nom["u_x"] == 1e-4
+    assert nom["q_C"] == 1.0  # no <nominal>, start value 0: the default
+    m = new(md, d, FMU2Model, "nominals")
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    nx = len(md.derivatives)
+    x = (ctypes.c_double * nx)()
+    m.getNominalsOfContinuousStates(x, nx)
+    assert list(x) == [nom[v.name] for v in states(md)]
+    m.terminate()
+    m.freeInstance()
+
+
+def test_default_tolerance_is_the_models(sat):
+    """no tolerance from the importer: CS integrates at DefaultExperiment's (1e-8 for the
+    satellite), so its result is the one with that tolerance given, bit for bit, and not the
+    one at 1e-6"""
+    md, d = sat
+    assert md.defaultExperiment.tolerance == "1e-8" or float(md.defaultExperiment.tolerance) == 1e-8
+    n = 500
+    u = inputs_per_step("bangbang", n)
+
+    def run(tol):
+        s = new(md, d, FMU2Slave, "tol")
+        vin = [v.valueReference for v in md.modelVariables if v.causality == "input"]
+        vx = [v.valueReference for v in states(md)]
+        if tol is None:
+            s.setupExperiment(startTime=0.0)
+        else:
+            s.setupExperiment(tolerance=tol, startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.setReal(vin, list(u[0]))
+        for k in range(n):
+            s.doStep(k * H, H)
+        x = s.getReal(vx)
+        s.terminate()
+        s.freeInstance()
+        return x
+
+    none, at8, at6 = run(None), run(1e-8), run(1e-6)
+    assert none == at8
+    assert none != at6
