@@ -73,6 +73,14 @@ typedef struct kf_inst {
   double* in;    /* = r + kf_vr_in */
   double* y;     /* = r + kf_vr_y, a cache */
   double* c;     /* kf_nc derived constants */
+  /* inputs as polynomials in time (fmi2SetRealInputDerivatives): input i is
+   * in[i] + in_d1[i] (t - in_t0[i]) + in_d2[i] (t - in_t0[i])^2 / 2 while in_poly */
+  double* in_d1; /* ni */
+  double* in_d2; /* ni */
+  double* in_t0; /* ni */
+  double* in_t;  /* ni: scratch, the inputs at one time */
+  int in_poly;   /* some input has a non-zero derivative */
+  double* y_fd;  /* 2 ny: scratch of fmi2GetRealOutputDerivatives */
   double* z;     /* kf_nz event indicators, a cache */
   int solver;    /* KF_IVR_SOLVER */
 
@@ -156,6 +164,8 @@ int kfrt_eval_dx(kf_inst* m, const char* fn);
 int kfrt_eval_y(kf_inst* m, const char* fn);
 int kfrt_eval_z(kf_inst* m, const char* fn);
 void kfrt_touch(kf_inst* m); /* t, x, p or in changed: the caches are stale */
+/* the inputs at time t: in itself, or its polynomials where input derivatives were set */
+const double* kfrt_inputs(kf_inst* m, double t);
 int kfrt_all_finite(const double* v, int n, int* first_bad);
 /* the relative tolerance when the importer sets none: the model's DefaultExperiment tolerance
  * (KF_DEFAULT_TOLERANCE should it be out of (0, 1)) */

@@ -135,7 +135,7 @@ int kfrt_constants(kf_inst* m, const char* fn) {
 int kfrt_eval_dx(kf_inst* m, const char* fn) {
   if (m->dx_ok) return 1;
   if (!kfrt_constants(m, fn)) return 0;
-  kf_derivatives(m->t, m->x, m->p, m->c, m->in, m->dx);
+  kf_derivatives(m->t, m->x, m->p, m->c, kfrt_inputs(m, m->t), m->dx);
   int bad;
   if (!kfrt_all_finite(m->dx, kf_nx, &bad)) {
     kfrt_error(m, "%s: derivative %s is not finite (%g) at t = %.17g", fn,
@@ -149,7 +149,7 @@ int kfrt_eval_dx(kf_inst* m, const char* fn) {
 int kfrt_eval_y(kf_inst* m, const char* fn) {
   if (m->y_ok) return 1;
   if (!kfrt_constants(m, fn)) return 0;
-  kf_outputs(m->t, m->x, m->p, m->c, m->in, m->y);
+  kf_outputs(m->t, m->x, m->p, m->c, kfrt_inputs(m, m->t), m->y);
   int bad;
   if (!kfrt_all_finite(m->y, kf_ny, &bad)) {
     kfrt_error(m, "%s: output %s is not finite (%g) at t = %.17g", fn,
@@ -163,7 +163,7 @@ int kfrt_eval_y(kf_inst* m, const char* fn) {
 int kfrt_eval_z(kf_inst* m, const char* fn) {
   if (m->z_ok) return 1;
   if (!kfrt_constants(m, fn)) return 0;
-  if (kf_nz > 0) kf_event_indicators(m->t, m->x, m->p, m->c, m->in, m->z);
+  if (kf_nz > 0) kf_event_indicators(m->t, m->x, m->p, m->c, kfrt_inputs(m, m->t), m->z);
   int bad;
   if (!kfrt_all_finite(m->z, kf_nz, &bad)) {
     kfrt_error(m, "%s: event indicator %d is not finite (%g) at t = %.17g", fn, bad, m->z[bad],
@@ -179,11 +179,24 @@ double kfrt_default_tolerance(void) {
   return tol > 0.0 && tol < 1.0 ? tol : KF_DEFAULT_TOLERANCE;
 }
 
+const double* kfrt_inputs(kf_inst* m, double t) {
+  if (!m->in_poly) return m->in;
+  for (int i = 0; i < kf_ni; i++) {
+    const double s = t - m->in_t0[i];
+    m->in_t[i] = m->in[i] + s * (m->in_d1[i] + 0.5 * s * m->in_d2[i]);
+  }
+  return m->in_t;
+}
+
 void kfrt_set_start_values(kf_inst* m) {
   for (int i = 0; i < kf_nreal; i++) m->r[i] = 0.0;
   for (int i = 0; i < kf_nx; i++) m->x[i] = kf_x_start[i];
   for (int i = 0; i < kf_np; i++) m->p[i] = kf_p_start[i];
-  for (int i = 0; i < kf_ni; i++) m->in[i] = kf_in_start[i];
+  for (int i = 0; i < kf_ni; i++) {
+    m->in[i] = kf_in_start[i];
+    m->in_d1[i] = m->in_d2[i] = m->in_t0[i] = 0.0;
+  }
+  m->in_poly = 0;
   m->r[KF_VR_MAX_STEP] = KF_MAX_STEP_START;
   m->solver = KF_SOLVER_START;
   m->t = 0.0;
@@ -212,6 +225,7 @@ const char* fmi2GetVersion(void) { return fmi2Version; }
 static void free_instance(kf_inst* m) {
   kfrt_cs_destroy(m);
   kfrt_free(m, m->x_step);
+  kfrt_free(m, m->in_d1);
   kfrt_free(m, m->dydin);
   kfrt_free(m, m->dydx);
   kfrt_free(m, m->dfdin);
@@ -290,7 +304,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   m->dydx = (double*)kfrt_alloc(m, ny * nx, sizeof(double));
   m->dydin = (double*)kfrt_alloc(m, ny * ni, sizeof(double));
   m->x_step = (double*)kfrt_alloc(m, nx, sizeof(double));
-  if (!m->r || !m->c || !m->z || !m->dfdx || !m->jac_cache || !m->dfdin || !m->dydx || !m->dydin || !m->x_step) {
+  m->in_d1 = (double*)kfrt_alloc(m, 4 * ni + 2 * ny + 1, sizeof(double));
+  if (!m->r || !m->c || !m->z || !m->dfdx || !m->jac_cache || !m->dfdin || !m->dydx || !m->dydin || !m->x_step ||
+      !m->in_d1) {
     free_instance(m);
     return NULL;
   }
@@ -299,6 +315,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   m->p = m->r + kf_vr_p;
   m->in = m->r + kf_vr_in;
   m->y = m->r + kf_vr_y;
+  m->in_d2 = m->in_d1 + ni;
+  m->in_t0 = m->in_d2 + ni;
+  m->in_t = m->in_t0 + ni;
+  m->y_fd = m->in_t + ni;
   kfrt_set_start_values(m);
 
   if (fmuType == fmi2CoSimulation && !kfrt_cs_create(m)) {
@@ -497,6 +517,17 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
   }
   for (size_t i = 0; i < nvr; i++) {
     unsigned v = vr[i];
+    /* a value for an input replaces its polynomial (fmi2SetRealInputDerivatives) */
+    if (m->in_poly && v >= (unsigned)kf_vr_in && v < (unsigned)kf_vr_y) {
+      const int k = (int)v - kf_vr_in;
+      if (m->in_d1[k] != 0.0 || m->in_d2[k] != 0.0) {
+        m->in_d1[k] = m->in_d2[k] = 0.0;
+        kfrt_touch(m);
+        if (!m->cv_reinit) m->cv_inputs_only = 1;
+        m->new_inputs = 1;
+        m->cv_reinit = 1;
+      }
+    }
     /* an unchanged value (same bits) changes nothing: CVODE need not restart */
     if (memcmp(&m->r[v], &value[i], sizeof(double)) == 0) continue;
     m->r[v] = value[i];
@@ -635,8 +666,9 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
   }
   if (!kfrt_constants(m, fn)) return fmi2Error;
   const int nx = kf_nx, ny = kf_ny;
-  if (need_f) kf_jac_derivatives(m->t, m->x, m->p, m->c, m->in, m->dfdx, m->dfdin);
-  if (need_g) kf_jac_outputs(m->t, m->x, m->p, m->c, m->in, m->dydx, m->dydin);
+  const double* in = kfrt_inputs(m, m->t);
+  if (need_f) kf_jac_derivatives(m->t, m->x, m->p, m->c, in, m->dfdx, m->dfdin);
+  if (need_g) kf_jac_outputs(m->t, m->x, m->p, m->c, in, m->dydx, m->dydin);
   for (size_t i = 0; i < nUnknown; i++) {
     unsigned v = vUnknown_ref[i];
     int is_f = v < (unsigned)kf_vr_p;

@@ -55,7 +55,7 @@
 static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   kf_inst* m = (kf_inst*)user_data;
   double* f = NV_DATA_S(ydot);
-  kf_derivatives(t, NV_DATA_S(y), m->p, m->c, m->in, f);
+  kf_derivatives(t, NV_DATA_S(y), m->p, m->c, kfrt_inputs(m, t), f);
   for (int i = 0; i < kf_nx; i++) {
     if (!isfinite(f[i])) {
       m->cv_failed_rhs = 1;
@@ -69,7 +69,7 @@ static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
 
 static int cv_root(realtype t, N_Vector y, realtype* gout, void* user_data) {
   kf_inst* m = (kf_inst*)user_data;
-  kf_event_indicators(t, NV_DATA_S(y), m->p, m->c, m->in, gout);
+  kf_event_indicators(t, NV_DATA_S(y), m->p, m->c, kfrt_inputs(m, t), gout);
   return kfrt_all_finite(gout, kf_nz, NULL) ? 0 : 1;
 }
 
@@ -92,7 +92,7 @@ static int cv_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* user_d
     return 0;
   }
   m->jac_reuse = 0;
-  kf_jac_derivatives(t, NV_DATA_S(y), m->p, m->c, m->in, a, m->dfdin);
+  kf_jac_derivatives(t, NV_DATA_S(y), m->p, m->c, kfrt_inputs(m, t), a, m->dfdin);
   if (!kfrt_all_finite(a, kf_nx * kf_nx, NULL)) return 1;
   memcpy(m->jac_cache, a, bytes);
   m->jac_cached = 1;
@@ -758,33 +758,113 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
   return fmi2Error;
 }
 
+/* input i over the following steps: in[i] + d1 (t - t0) + d2 (t - t0)^2 / 2 from the
+ * communication point t0 where its derivatives were set, until they are set again or the
+ * input's value is (fmi2SetReal drops them). The step then integrates the polynomial
+ * (zero-order hold becomes first or second order). */
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                        size_t nvr, const fmi2Integer order[],
                                        const fmi2Real value[]) {
-  (void)vr;
-  (void)order;
-  (void)value;
-  kf_inst* m = kfrt_enter(c, "fmi2SetRealInputDerivatives",
-                          CS | KF_INSTANTIATED | KF_INIT_MODE | KF_STEP_COMPLETE);
+  static const char fn[] = "fmi2SetRealInputDerivatives";
+  kf_inst* m = kfrt_enter(c, fn, CS | KF_INSTANTIATED | KF_INIT_MODE | KF_STEP_COMPLETE);
   if (!m) return fmi2Error;
   if (nvr == 0) return fmi2OK;
-  kfrt_error(m, "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false)");
-  return fmi2Error;
+  if (!vr || !order || !value) {
+    kfrt_error(m, "%s: vr, order or value is NULL", fn);
+    return fmi2Error;
+  }
+  for (size_t i = 0; i < nvr; i++) {
+    if (vr[i] < (unsigned)kf_vr_in || vr[i] >= (unsigned)kf_vr_y) {
+      kfrt_error(m, "%s: value reference %u is not an input", fn, vr[i]);
+      return fmi2Error;
+    }
+    if (order[i] < 1 || order[i] > KF_MAX_INPUT_DERIVATIVE_ORDER) {
+      kfrt_error(m, "%s: order %d of %s: only 1 .. " KF_STR(KF_MAX_INPUT_DERIVATIVE_ORDER)
+                 " are taken", fn, (int)order[i], kfrt_real_name(vr[i]));
+      return fmi2Error;
+    }
+    if (!isfinite(value[i])) {
+      kfrt_error(m, "%s: derivative %g of %s is not finite", fn, value[i], kfrt_real_name(vr[i]));
+      return fmi2Error;
+    }
+  }
+  for (size_t i = 0; i < nvr; i++) {
+    const int k = (int)vr[i] - kf_vr_in;
+    double* d = order[i] == 1 ? &m->in_d1[k] : &m->in_d2[k];
+    if (*d == value[i] && m->in_t0[k] == m->t) continue;
+    /* the polynomial starts here, from the input's value */
+    if (m->in_t0[k] != m->t) {
+      m->in_d1[k] = order[i] == 1 ? value[i] : 0.0;
+      m->in_d2[k] = order[i] == 2 ? value[i] : 0.0;
+      m->in_t0[k] = m->t;
+    } else {
+      *d = value[i];
+    }
+    if (!m->cv_reinit) m->cv_inputs_only = 1;
+    m->new_inputs = 1;
+    m->cv_reinit = 1;
+  }
+  m->in_poly = 0;
+  for (int k = 0; k < kf_ni; k++) m->in_poly |= m->in_d1[k] != 0.0 || m->in_d2[k] != 0.0;
+  kfrt_touch(m);
+  return fmi2OK;
 }
 
+/* first derivatives of outputs at the instance's time, from the tangent code:
+ * dy/dt = dy/dx x' + dy/du u' (+ the explicit time dependence, by a central difference that is
+ * exactly 0 when the outputs do not use t) */
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                         size_t nvr, const fmi2Integer order[],
                                         fmi2Real value[]) {
-  (void)vr;
-  (void)order;
-  (void)value;
-  kf_inst* m = kfrt_enter(c, "fmi2GetRealOutputDerivatives",
+  static const char fn[] = "fmi2GetRealOutputDerivatives";
+  kf_inst* m = kfrt_enter(c, fn,
                           CS | KF_STEP_COMPLETE | KF_STEP_FAILED | KF_STEP_CANCELED |
                               KF_TERMINATED | KF_ERROR);
   if (!m) return fmi2Error;
   if (nvr == 0) return fmi2OK;
-  kfrt_error(m, "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)");
-  return fmi2Error;
+  if (!vr || !order || !value) {
+    kfrt_error(m, "%s: vr, order or value is NULL", fn);
+    return fmi2Error;
+  }
+  for (size_t i = 0; i < nvr; i++) {
+    if (vr[i] < (unsigned)kf_vr_y || vr[i] >= (unsigned)kf_nreal) {
+      kfrt_error(m, "%s: value reference %u is not an output", fn, vr[i]);
+      return fmi2Error;
+    }
+    if (order[i] != 1) {
+      kfrt_error(m, "%s: order %d of %s: maxOutputDerivativeOrder is 1", fn, (int)order[i],
+                 kfrt_real_name(vr[i]));
+      return fmi2Error;
+    }
+  }
+  if (!kfrt_eval_dx(m, fn)) return fmi2Error;
+  const double t = m->t;
+  const double* in = kfrt_inputs(m, t);
+  kf_jac_outputs(t, m->x, m->p, m->c, in, m->dydx, m->dydin);
+  /* explicit time dependence: the outputs a little before and after t, at the same states and
+   * inputs */
+  const double dt = 1e-6 * fmax(1.0, fabs(t));
+  double* ya = m->y_fd;
+  double* yb = ya + kf_ny;
+  kf_outputs(t + dt, m->x, m->p, m->c, in, ya);
+  kf_outputs(t - dt, m->x, m->p, m->c, in, yb);
+  for (size_t i = 0; i < nvr; i++) {
+    const int j = (int)vr[i] - kf_vr_y;
+    double s = 0.0;
+    for (int k = 0; k < kf_nx; k++) s += m->dydx[j + kf_ny * k] * m->dx[k];
+    for (int k = 0; k < kf_ni; k++) {
+      const double du = m->in_d1[k] + m->in_d2[k] * (t - m->in_t0[k]);
+      s += m->dydin[j + kf_ny * k] * du;
+    }
+    s += (ya[j] - yb[j]) / (2.0 * dt);
+    if (!isfinite(s)) {
+      kfrt_error(m, "%s: the derivative of %s is not finite at t = %.17g", fn,
+                 kfrt_real_name(vr[i]), t);
+      return fmi2Error;
+    }
+    value[i] = s;
+  }
+  return fmi2OK;
 }
 
 #define STATUS_STATES (CS | KF_STEP_COMPLETE | KF_STEP_IN_PROGRESS | KF_STEP_FAILED | KF_TERMINATED)

@@ -174,6 +174,9 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->new_inputs = (get32(b, 60) & 1) != 0;
   m->ark_stiff = (get32(b, 60) & 2) != 0;
   m->ark_h = 0.0;
+  /* input derivatives are not part of a state: the importer sets them again */
+  for (int i = 0; i < kf_ni; i++) m->in_d1[i] = m->in_d2[i] = m->in_t0[i] = 0.0;
+  m->in_poly = 0;
   memcpy(m->r, b + KF_STATE_FIXED, 8u * ((size_t)kf_nreal + 1u));
   m->c_dirty = 1;
   kfrt_touch(m);

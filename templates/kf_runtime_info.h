@@ -60,8 +60,8 @@ static inline const char* kf_log_category_description(int i) {
 
 /* ---- capability flags -----------------------------------------------------------------
  * X(attribute, value) for <ModelExchange> and <CoSimulation>, values as written in the XML.
- * The runtime implements exactly these (e.g. fmi2SetRealInputDerivatives returns fmi2Error
- * because canInterpolateInputs is false). */
+ * The runtime implements exactly these: fmi2SetRealInputDerivatives of orders 1 and 2
+ * (canInterpolateInputs), fmi2GetRealOutputDerivatives of order 1 (maxOutputDerivativeOrder). */
 #define KF_ME_CAPABILITIES(X)                       \
   X("needsExecutionTool", "false")                  \
   X("completedIntegratorStepNotNeeded", "true")     \
@@ -74,14 +74,17 @@ static inline const char* kf_log_category_description(int i) {
 #define KF_CS_CAPABILITIES(X)                         \
   X("needsExecutionTool", "false")                    \
   X("canHandleVariableCommunicationStepSize", "true") \
-  X("canInterpolateInputs", "false")                  \
-  X("maxOutputDerivativeOrder", "0")                  \
+  X("canInterpolateInputs", "true")                   \
+  X("maxOutputDerivativeOrder", "1")                  \
   X("canRunAsynchronuously", "false")                 \
   X("canBeInstantiatedOnlyOncePerProcess", "false")   \
   X("canNotUseMemoryManagementFunctions", "false")    \
   X("canGetAndSetFMUstate", "true")                   \
   X("canSerializeFMUstate", "true")                   \
   X("providesDirectionalDerivative", "true")
+
+/* highest input derivative fmi2SetRealInputDerivatives takes */
+#define KF_MAX_INPUT_DERIVATIVE_ORDER 2
 
 /* ---- how the model's variables behave in the runtime -----------------------------------
  * causality/variability/initial the modelDescription must give each block of kf_model.h's

@@ -195,6 +195,50 @@ static void test_input_tolerance(void) {
   }
 }
 
+/* F(t) = a + b t + c t^2 given to the FMU as its value and first two derivatives at every
+ * communication point: the FMU integrates the polynomial (exact solution below), where the
+ * zero-order hold of the same values is off by O(b h); the output derivatives are the
+ * model's (x' = v, v' = F - w^2 x, w = 2) at the instance's states */
+static void test_input_derivatives(void) {
+  const double a = 4.0, b = 0.8, cc = -0.05, w = 2.0, h = 0.05;
+  const fmi2ValueReference f[2] = {VR_F, VR_F}, yv[2] = {VR_YX, VR_YV};
+  const fmi2Integer orders[2] = {1, 2}, ones[2] = {1, 1};
+  double err_poly = 0.0, err_zoh = 0.0, err_dy = 0.0;
+  for (int poly = 0; poly < 2; poly++) {
+    fmi2Component c = start(1e-9, NULL, NULL, 0);
+    double t = 0.0;
+    for (int k = 0; k < 100; k++) {
+      const double F = a + b * t + cc * t * t, d[2] = {b + 2.0 * cc * t, 2.0 * cc};
+      CHECK(api.SetReal(c, f, 1, &F) == fmi2OK);
+      if (poly) CHECK(api.SetRealInputDerivatives(c, f, 2, orders, d) == fmi2OK);
+      CHECK(api.DoStep(c, t, h, fmi2True) == fmi2OK);
+      t += h;
+      /* x = xp + A cos wt + B sin wt, xp = (F - F''/w^2) / w^2, x(0) = 1, v(0) = 0 */
+      const double w2 = w * w, xp0 = (a - 2.0 * cc / w2) / w2, A = 1.0 - xp0, B = -b / w2 / w;
+      const double xe = (a + b * t + cc * t * t - 2.0 * cc / w2) / w2 + A * cos(w * t) +
+                        B * sin(w * t);
+      double xs, vs;
+      get_xv(c, &xs, &vs);
+      if (poly) {
+        err_poly = fmax(err_poly, fabs(xs - xe));
+        /* dy/dt at the step's end, the input's polynomial there included */
+        double dy[2] = {NAN, NAN};
+        CHECK(api.GetRealOutputDerivatives(c, yv, 2, ones, dy) == fmi2OK);
+        const double Ft = a + b * (t - h) + cc * (t - h) * (t - h) + d[0] * h + 0.5 * d[1] * h * h;
+        err_dy = fmax(err_dy, fmax(fabs(dy[0] - vs), fabs(dy[1] - (Ft - w2 * xs))));
+      } else {
+        err_zoh = fmax(err_zoh, fabs(xs - xe));
+      }
+    }
+    api.FreeInstance(c);
+  }
+  printf("input polynomial over each step: max error %.2e with derivatives, %.2e held; output "
+         "derivatives off by %.2e\n", err_poly, err_zoh, err_dy);
+  CHECK(err_poly < 1e-7);
+  CHECK(err_zoh > 100.0 * err_poly);
+  CHECK(err_dy < 1e-9);
+}
+
 /* inputs and parameters set between steps act from the step they are set before */
 static void test_inputs_and_parameters(void) {
   fmi2Component c = start(1e-10, NULL, NULL, 0);
@@ -430,12 +474,14 @@ static void test_status(void) {
   /* synchronous: nothing to cancel */
   CHECK(api.CancelStep(c) == fmi2Error);
   CHECK(rt_log_has(&log_, "synchronous"));
-  const fmi2ValueReference f = VR_F;
-  const fmi2Integer order = 1;
+  /* input and output derivatives: orders 1 and 2 in, order 1 out (test_input_derivatives) */
+  const fmi2ValueReference f = VR_F, y = VR_YX, x = VR_X;
+  const fmi2Integer three = 3, one_ = 1;
   const double one = 1.0;
-  CHECK(api.SetRealInputDerivatives(c, &f, 1, &order, &one) == fmi2Error);
-  const fmi2ValueReference y = VR_YX;
-  CHECK(api.GetRealOutputDerivatives(c, &y, 1, &order, &r) == fmi2Error);
+  CHECK(api.SetRealInputDerivatives(c, &f, 1, &three, &one) == fmi2Error);
+  CHECK(api.SetRealInputDerivatives(c, &x, 1, &one_, &one) == fmi2Error);
+  CHECK(api.GetRealOutputDerivatives(c, &y, 1, &three, &r) == fmi2Error);
+  CHECK(api.GetRealOutputDerivatives(c, &x, 1, &one_, &r) == fmi2Error);
   CHECK(api.DoStep(c, 0.1, 0.1, fmi2True) == fmi2OK);
   CHECK(api.Terminate(c) == fmi2OK);
   CHECK(api.GetRealStatus(c, fmi2LastSuccessfulTime, &r) == fmi2OK && fabs(r - 0.2) < 1e-15);
@@ -461,6 +507,7 @@ int main(void) {
   test_inputs_and_parameters();
   test_input_every_step();
   test_input_tolerance();
+  test_input_derivatives();
   test_events();
   test_reinit_policy();
   test_nonfinite();
