@@ -81,6 +81,7 @@ typedef struct kf_inst {
   double* in_t;  /* ni: scratch, the inputs at one time */
   int in_poly;   /* some input has a non-zero derivative */
   double* y_fd;  /* 2 ny: scratch of fmi2GetRealOutputDerivatives */
+  double* rk_work; /* 4 nx: scratch of the runtime's own Runge-Kutta loop (kf_rt_cs.c) */
   double* z;     /* kf_nz event indicators, a cache */
   int solver;    /* KF_IVR_SOLVER */
 

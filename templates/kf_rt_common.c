@@ -304,7 +304,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   m->dydx = (double*)kfrt_alloc(m, ny * nx, sizeof(double));
   m->dydin = (double*)kfrt_alloc(m, ny * ni, sizeof(double));
   m->x_step = (double*)kfrt_alloc(m, nx, sizeof(double));
-  m->in_d1 = (double*)kfrt_alloc(m, 4 * ni + 2 * ny + 1, sizeof(double));
+  m->in_d1 = (double*)kfrt_alloc(m, 4 * ni + 2 * ny + 4 * nx + 1, sizeof(double));
   if (!m->r || !m->c || !m->z || !m->dfdx || !m->jac_cache || !m->dfdin || !m->dydx || !m->dydin || !m->x_step ||
       !m->in_d1) {
     free_instance(m);
@@ -319,6 +319,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   m->in_t0 = m->in_d2 + ni;
   m->in_t = m->in_t0 + ni;
   m->y_fd = m->in_t + ni;
+  m->rk_work = m->y_fd + 2 * ny;
   kfrt_set_start_values(m);
 
   if (fmuType == fmi2CoSimulation && !kfrt_cs_create(m)) {

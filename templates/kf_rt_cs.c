@@ -600,6 +600,91 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   return fmi2OK;
 }
 
+/* The order-2 explicit method (ARKODE's Heun-Euler 2(1) table, the one ERKStep runs at
+ * rtol >= 1e-7) run by this loop instead of ERKStep for models without event indicators: at
+ * 1 ms steps of the satellite ERKStep's reset and vector operations cost 1.4 us a step against
+ * 0.8 us for the two derivative evaluations (perf, tests/bench/README.md). Same error control
+ * as ARKODE: the embedded Euler solution's difference in the weighted RMS norm of the
+ * tolerances, step sizes from 0.2x to 5x with safety 0.9, the last step size carried to the
+ * next communication step. Models with events keep ERKStep (root finding). */
+static int heun_rhs(kf_inst* m, double t, const double* x, double* f) {
+  kf_derivatives(t, x, m->p, m->c, kfrt_inputs(m, t), f);
+  for (int i = 0; i < kf_nx; i++) {
+    if (!isfinite(f[i])) {
+      m->cv_failed_rhs = 1;
+      m->cv_failed_t = t;
+      m->cv_failed_i = i;
+      return 0;
+    }
+  }
+  return 1;
+}
+
+static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
+  const int nx = kf_nx;
+  double *k1 = m->rk_work, *k2 = k1 + nx, *y1 = k2 + nx, *atol = y1 + nx;
+  fill_abstol(m, atol);
+  const double hmax = m->r[KF_VR_MAX_STEP] > 0.0 ? m->r[KF_VR_MAX_STEP] : INFINITY;
+  const double budget = step_budget(m, tend - t0);
+  double t = m->t, h = m->ark_h > 0.0 ? m->ark_h : tend - t0;
+  long steps = 0;
+  int k1_ok = 0;
+  m->cv_failed_rhs = 0;
+  while (t < tend) {
+    h = fmin(h, hmax);
+    const int last = t + h >= tend;
+    const double hs = last ? tend - t : h;
+    if (!k1_ok && !heun_rhs(m, t, m->x, k1)) return step_failed(m, 0, t, t0, tend, "Runge-Kutta:");
+    k1_ok = 1;
+    for (int i = 0; i < nx; i++) y1[i] = m->x[i] + hs * k1[i];
+    double norm = INFINITY;
+    if (heun_rhs(m, t + hs, y1, k2)) {
+      double s = 0.0;
+      for (int i = 0; i < nx; i++) {
+        const double e = 0.5 * hs * (k2[i] - k1[i]);
+        const double w = m->rtol * fabs(m->x[i]) + atol[i];
+        s += (e / w) * (e / w);
+      }
+      norm = sqrt(s / nx);
+    }
+    if (++steps > budget)
+      return step_failed(m, 0, t, t0, tend,
+                         "more than the step budget of internal Runge-Kutta steps (the model is "
+                         "too fast or stiff for the step at this tolerance):");
+    if (norm <= 1.0) {
+      for (int i = 0; i < nx; i++) m->x[i] += 0.5 * hs * (k1[i] + k2[i]);
+      t = last ? tend : t + hs;
+      k1_ok = 0;
+      const double grow = norm > 0.0 ? 0.9 / sqrt(norm) : 5.0;
+      /* the cut last step says nothing of the natural one: keep h unless it must shrink */
+      const double hnew = hs * fmin(5.0, fmax(0.2, grow));
+      h = last && hs < h && grow >= 1.0 ? h : hnew;
+    } else {
+      h = hs * (isfinite(norm) ? fmax(0.2, 0.9 / sqrt(norm)) : 0.25);
+      if (!(h > 1e-14 * fmax(1.0, fabs(t))))
+        return step_failed(m, 0, t, t0, tend, "the Runge-Kutta step size underflowed:");
+    }
+  }
+  if (!kfrt_all_finite(m->x, nx, NULL))
+    return step_failed(m, 0, t, t0, tend, "the states are not finite");
+  m->ark_h = h;
+  if (m->solver == KF_SOLVER_AUTO && steps > KF_ERK_STIFF_STEPS && !m->ark_stiff) {
+    m->ark_stiff = 1;
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL,
+               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
+               "%.17g: steps with new inputs go to the implicit one from now on", steps, t0,
+               tend);
+  }
+  m->t = tend;
+  m->n_rk_steps++;
+  m->cv_inputs_only = 0;
+  m->cv_reinit = 0;
+  m->cv_stale = 1;
+  kfrt_touch(m);
+  return fmi2OK;
+}
+
 /* which solver takes the step: 0 CVODE, 1 explicit Runge-Kutta, 2 implicit */
 static int step_solver(const kf_inst* m) {
   switch (m->solver) {
@@ -618,6 +703,7 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
     return fmi2OK;
   }
   const int rk = step_solver(m);
+  if (rk == 1 && kf_nz == 0 && kf_erk_order(m->rtol) == 2) return heun_integrate(m, t0, tend);
   if (rk) return ark_integrate(m, t0, tend, rk == 2);
   if (!cv_ready(m)) {
     m->state = KF_ERROR;

@@ -79,6 +79,13 @@ function(kf_rt_test name model)
 endfunction()
 
 kf_rt_test(cs oscillator PAST)
+# the oscillator without its event indicator: steps with new inputs then go to the runtime's own
+# Runge-Kutta loop instead of ARKODE's (kf_rt_cs.c)
+add_executable(test_rt_cs_noevents ${rt_dir}/test_rt_cs.c ${rt_dir}/model_oscillator.c)
+target_compile_definitions(test_rt_cs_noevents PRIVATE RT_LINKED KF_OSC_NO_EVENTS)
+target_include_directories(test_rt_cs_noevents PRIVATE ${rt_dir} ${KANEFMU_SOURCE_DIR}/tests/unit)
+target_link_libraries(test_rt_cs_noevents PRIVATE kf_runtime_static_past Threads::Threads)
+add_test(NAME test_rt_cs_noevents COMMAND test_rt_cs_noevents)
 kf_rt_test(me pendulum)
 kf_rt_test(api pendulum)
 kf_rt_test(state pendulum PAST)

@@ -20,7 +20,14 @@ const int kf_np = 4;
 const int kf_ni = 1;
 const int kf_ny = 2;
 const int kf_nc = 2;
+/* built with KF_OSC_NO_EVENTS the indicator is left out (w_pos = w_neg then, as the tests
+ * use it): a model without events, whose new-input steps the runtime's own Runge-Kutta loop
+ * takes (kf_rt_cs.c) */
+#ifdef KF_OSC_NO_EVENTS
+const int kf_nz = 0;
+#else
 const int kf_nz = 1;
+#endif
 
 const char kf_guid[] = "{6b616e65-666d-7500-0000-6f7363696c6c}";
 const char kf_model_name[] = "oscillator";

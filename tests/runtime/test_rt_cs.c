@@ -508,7 +508,7 @@ int main(void) {
   test_input_every_step();
   test_input_tolerance();
   test_input_derivatives();
-  test_events();
+  if (kf_nz > 0) test_events();
   test_reinit_policy();
   test_nonfinite();
   test_status();
