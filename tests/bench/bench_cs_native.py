@@ -42,7 +42,7 @@ H = 1e-3
 AMP = {"bangbang": (0.0025, 0.0015), "sine": (0.0032, 0.003), "dither": (0.0025, 0.0015),
        "const": (0.0025, 0.0015)}
 RTOLS = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
-SOLVERS = {"before (0: CVODE BDF restarted)": 0, "after (2: automatic)": 2}
+SOLVERS = {"before (0: CVODE BDF restarted at every new input)": 0, "after (2: automatic)": 2}
 
 
 def fmpy_signal(profile, t_end):
