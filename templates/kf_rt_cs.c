@@ -55,7 +55,7 @@
 static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   kf_inst* m = (kf_inst*)user_data;
   double* f = NV_DATA_S(ydot);
-  kf_derivatives(t, NV_DATA_S(y), m->p, m->c, m->in, f);
+  kf_derivatives(t, NV_DATA_S(y), m->p, m->c, kfrt_inputs(m, t), f);
   for (int i = 0; i < kf_nx; i++) {
     if (!isfinite(f[i])) {
       m->cv_failed_rhs = 1;
@@ -69,7 +69,7 @@ static int cv_rhs(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
 
 static int cv_root(realtype t, N_Vector y, realtype* gout, void* user_data) {
   kf_inst* m = (kf_inst*)user_data;
-  kf_event_indicators(t, NV_DATA_S(y), m->p, m->c, m->in, gout);
+  kf_event_indicators(t, NV_DATA_S(y), m->p, m->c, kfrt_inputs(m, t), gout);
   return kfrt_all_finite(gout, kf_nz, NULL) ? 0 : 1;
 }
 
@@ -92,7 +92,7 @@ static int cv_jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* user_d
     return 0;
   }
   m->jac_reuse = 0;
-  kf_jac_derivatives(t, NV_DATA_S(y), m->p, m->c, m->in, a, m->dfdin);
+  kf_jac_derivatives(t, NV_DATA_S(y), m->p, m->c, kfrt_inputs(m, t), a, m->dfdin);
   if (!kfrt_all_finite(a, kf_nx * kf_nx, NULL)) return 1;
   memcpy(m->jac_cache, a, bytes);
   m->jac_cached = 1;
@@ -603,6 +603,91 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   return fmi2OK;
 }
 
+/* The order-2 explicit method (ARKODE's Heun-Euler 2(1) table, the one ERKStep runs at
+ * rtol >= 1e-7) run by this loop instead of ERKStep for models without event indicators: at
+ * 1 ms steps of the satellite ERKStep's reset and vector operations cost 1.4 us a step against
+ * 0.8 us for the two derivative evaluations (perf, tests/bench/README.md). Same error control
+ * as ARKODE: the embedded Euler solution's difference in the weighted RMS norm of the
+ * tolerances, step sizes from 0.2x to 5x with safety 0.9, the last step size carried to the
+ * next communication step. Models with events keep ERKStep (root finding). */
+static int heun_rhs(kf_inst* m, double t, const double* x, double* f) {
+  kf_derivatives(t, x, m->p, m->c, kfrt_inputs(m, t), f);
+  for (int i = 0; i < kf_nx; i++) {
+    if (!isfinite(f[i])) {
+      m->cv_failed_rhs = 1;
+      m->cv_failed_t = t;
+      m->cv_failed_i = i;
+      return 0;
+    }
+  }
+  return 1;
+}
+
+static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
+  const int nx = kf_nx;
+  double *k1 = m->rk_work, *k2 = k1 + nx, *y1 = k2 + nx, *atol = y1 + nx;
+  fill_abstol(m, atol);
+  const double hmax = m->r[KF_VR_MAX_STEP] > 0.0 ? m->r[KF_VR_MAX_STEP] : INFINITY;
+  const double budget = step_budget(m, tend - t0);
+  double t = m->t, h = m->ark_h > 0.0 ? m->ark_h : tend - t0;
+  long steps = 0;
+  int k1_ok = 0;
+  m->cv_failed_rhs = 0;
+  while (t < tend) {
+    h = fmin(h, hmax);
+    const int last = t + h >= tend;
+    const double hs = last ? tend - t : h;
+    if (!k1_ok && !heun_rhs(m, t, m->x, k1)) return step_failed(m, 0, t, t0, tend, "Runge-Kutta:");
+    k1_ok = 1;
+    for (int i = 0; i < nx; i++) y1[i] = m->x[i] + hs * k1[i];
+    double norm = INFINITY;
+    if (heun_rhs(m, t + hs, y1, k2)) {
+      double s = 0.0;
+      for (int i = 0; i < nx; i++) {
+        const double e = 0.5 * hs * (k2[i] - k1[i]);
+        const double w = m->rtol * fabs(m->x[i]) + atol[i];
+        s += (e / w) * (e / w);
+      }
+      norm = sqrt(s / nx);
+    }
+    if (++steps > budget)
+      return step_failed(m, 0, t, t0, tend,
+                         "more than the step budget of internal Runge-Kutta steps (the model is "
+                         "too fast or stiff for the step at this tolerance):");
+    if (norm <= 1.0) {
+      for (int i = 0; i < nx; i++) m->x[i] += 0.5 * hs * (k1[i] + k2[i]);
+      t = last ? tend : t + hs;
+      k1_ok = 0;
+      const double grow = norm > 0.0 ? 0.9 / sqrt(norm) : 5.0;
+      /* the cut last step says nothing of the natural one: keep h unless it must shrink */
+      const double hnew = hs * fmin(5.0, fmax(0.2, grow));
+      h = last && hs < h && grow >= 1.0 ? h : hnew;
+    } else {
+      h = hs * (isfinite(norm) ? fmax(0.2, 0.9 / sqrt(norm)) : 0.25);
+      if (!(h > 1e-14 * fmax(1.0, fabs(t))))
+        return step_failed(m, 0, t, t0, tend, "the Runge-Kutta step size underflowed:");
+    }
+  }
+  if (!kfrt_all_finite(m->x, nx, NULL))
+    return step_failed(m, 0, t, t0, tend, "the states are not finite");
+  m->ark_h = h;
+  if (m->solver == KF_SOLVER_AUTO && steps > KF_ERK_STIFF_STEPS && !m->ark_stiff) {
+    m->ark_stiff = 1;
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL,
+               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
+               "%.17g: steps with new inputs go to the implicit one from now on", steps, t0,
+               tend);
+  }
+  m->t = tend;
+  m->n_rk_steps++;
+  m->cv_inputs_only = 0;
+  m->cv_reinit = 0;
+  m->cv_stale = 1;
+  kfrt_touch(m);
+  return fmi2OK;
+}
+
 /* which solver takes the step: 0 CVODE, 1 explicit Runge-Kutta, 2 implicit */
 static int step_solver(const kf_inst* m) {
   switch (m->solver) {
@@ -621,6 +706,7 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
     return fmi2OK;
   }
   const int rk = step_solver(m);
+  if (rk == 1 && kf_nz == 0 && kf_erk_order(m->rtol) == 2) return heun_integrate(m, t0, tend);
   if (rk) return ark_integrate(m, t0, tend, rk == 2);
   if (!cv_ready(m)) {
     m->state = KF_ERROR;
@@ -761,33 +847,113 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
   return fmi2Error;
 }
 
+/* input i over the following steps: in[i] + d1 (t - t0) + d2 (t - t0)^2 / 2 from the
+ * communication point t0 where its derivatives were set, until they are set again or the
+ * input's value is (fmi2SetReal drops them). The step then integrates the polynomial
+ * (zero-order hold becomes first or second order). */
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                        size_t nvr, const fmi2Integer order[],
                                        const fmi2Real value[]) {
-  (void)vr;
-  (void)order;
-  (void)value;
-  kf_inst* m = kfrt_enter(c, "fmi2SetRealInputDerivatives",
-                          CS | KF_INSTANTIATED | KF_INIT_MODE | KF_STEP_COMPLETE);
+  static const char fn[] = "fmi2SetRealInputDerivatives";
+  kf_inst* m = kfrt_enter(c, fn, CS | KF_INSTANTIATED | KF_INIT_MODE | KF_STEP_COMPLETE);
   if (!m) return fmi2Error;
   if (nvr == 0) return fmi2OK;
-  kfrt_error(m, "fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false)");
-  return fmi2Error;
+  if (!vr || !order || !value) {
+    kfrt_error(m, "%s: vr, order or value is NULL", fn);
+    return fmi2Error;
+  }
+  for (size_t i = 0; i < nvr; i++) {
+    if (vr[i] < (unsigned)kf_vr_in || vr[i] >= (unsigned)kf_vr_y) {
+      kfrt_error(m, "%s: value reference %u is not an input", fn, vr[i]);
+      return fmi2Error;
+    }
+    if (order[i] < 1 || order[i] > KF_MAX_INPUT_DERIVATIVE_ORDER) {
+      kfrt_error(m, "%s: order %d of %s: only 1 .. " KF_STR(KF_MAX_INPUT_DERIVATIVE_ORDER)
+                 " are taken", fn, (int)order[i], kfrt_real_name(vr[i]));
+      return fmi2Error;
+    }
+    if (!isfinite(value[i])) {
+      kfrt_error(m, "%s: derivative %g of %s is not finite", fn, value[i], kfrt_real_name(vr[i]));
+      return fmi2Error;
+    }
+  }
+  for (size_t i = 0; i < nvr; i++) {
+    const int k = (int)vr[i] - kf_vr_in;
+    double* d = order[i] == 1 ? &m->in_d1[k] : &m->in_d2[k];
+    if (*d == value[i] && m->in_t0[k] == m->t) continue;
+    /* the polynomial starts here, from the input's value */
+    if (m->in_t0[k] != m->t) {
+      m->in_d1[k] = order[i] == 1 ? value[i] : 0.0;
+      m->in_d2[k] = order[i] == 2 ? value[i] : 0.0;
+      m->in_t0[k] = m->t;
+    } else {
+      *d = value[i];
+    }
+    if (!m->cv_reinit) m->cv_inputs_only = 1;
+    m->new_inputs = 1;
+    m->cv_reinit = 1;
+  }
+  m->in_poly = 0;
+  for (int k = 0; k < kf_ni; k++) m->in_poly |= m->in_d1[k] != 0.0 || m->in_d2[k] != 0.0;
+  kfrt_touch(m);
+  return fmi2OK;
 }
 
+/* first derivatives of outputs at the instance's time, from the tangent code:
+ * dy/dt = dy/dx x' + dy/du u' (+ the explicit time dependence, by a central difference that is
+ * exactly 0 when the outputs do not use t) */
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                         size_t nvr, const fmi2Integer order[],
                                         fmi2Real value[]) {
-  (void)vr;
-  (void)order;
-  (void)value;
-  kf_inst* m = kfrt_enter(c, "fmi2GetRealOutputDerivatives",
+  static const char fn[] = "fmi2GetRealOutputDerivatives";
+  kf_inst* m = kfrt_enter(c, fn,
                           CS | KF_STEP_COMPLETE | KF_STEP_FAILED | KF_STEP_CANCELED |
                               KF_TERMINATED | KF_ERROR);
   if (!m) return fmi2Error;
   if (nvr == 0) return fmi2OK;
-  kfrt_error(m, "fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)");
-  return fmi2Error;
+  if (!vr || !order || !value) {
+    kfrt_error(m, "%s: vr, order or value is NULL", fn);
+    return fmi2Error;
+  }
+  for (size_t i = 0; i < nvr; i++) {
+    if (vr[i] < (unsigned)kf_vr_y || vr[i] >= (unsigned)kf_nreal) {
+      kfrt_error(m, "%s: value reference %u is not an output", fn, vr[i]);
+      return fmi2Error;
+    }
+    if (order[i] != 1) {
+      kfrt_error(m, "%s: order %d of %s: maxOutputDerivativeOrder is 1", fn, (int)order[i],
+                 kfrt_real_name(vr[i]));
+      return fmi2Error;
+    }
+  }
+  if (!kfrt_eval_dx(m, fn)) return fmi2Error;
+  const double t = m->t;
+  const double* in = kfrt_inputs(m, t);
+  kf_jac_outputs(t, m->x, m->p, m->c, in, m->dydx, m->dydin);
+  /* explicit time dependence: the outputs a little before and after t, at the same states and
+   * inputs */
+  const double dt = 1e-6 * fmax(1.0, fabs(t));
+  double* ya = m->y_fd;
+  double* yb = ya + kf_ny;
+  kf_outputs(t + dt, m->x, m->p, m->c, in, ya);
+  kf_outputs(t - dt, m->x, m->p, m->c, in, yb);
+  for (size_t i = 0; i < nvr; i++) {
+    const int j = (int)vr[i] - kf_vr_y;
+    double s = 0.0;
+    for (int k = 0; k < kf_nx; k++) s += m->dydx[j + kf_ny * k] * m->dx[k];
+    for (int k = 0; k < kf_ni; k++) {
+      const double du = m->in_d1[k] + m->in_d2[k] * (t - m->in_t0[k]);
+      s += m->dydin[j + kf_ny * k] * du;
+    }
+    s += (ya[j] - yb[j]) / (2.0 * dt);
+    if (!isfinite(s)) {
+      kfrt_error(m, "%s: the derivative of %s is not finite at t = %.17g", fn,
+                 kfrt_real_name(vr[i]), t);
+      return fmi2Error;
+    }
+    value[i] = s;
+  }
+  return fmi2OK;
 }
 
 #define STATUS_STATES (CS | KF_STEP_COMPLETE | KF_STEP_IN_PROGRESS | KF_STEP_FAILED | KF_TERMINATED)

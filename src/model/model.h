@@ -144,6 +144,8 @@ typedef struct {
   base_arena arena;    /* owns everything above */
   double* q_start;     /* ndofs: start values of the coordinates (<initial>; default 0) */
   double* u_start;     /* ndofs: start values of the speeds */
+  double* q_nominal;   /* ndofs: nominals of the coordinates (<nominal>; 0 where none is given) */
+  double* u_nominal;   /* ndofs: nominals of the speeds */
 } mdl_model;
 
 /* limits on what is read, each reported with its value and the place that breaks it: the file's
@@ -189,6 +191,10 @@ void mdl_free(mdl_model* m);
 /* adds outputs for every body's origin (<b>_x/_y/_z), mass center (<b>_cm_x/...) and axes
  * (<b>_R11 ... <b>_R33: N's axis i . b's axis k), for scripts/view.py (src/model/pose.c) */
 base_code mdl_add_pose_outputs(mdl_model* m, base_diags* d);
+
+/* the nominal of coordinate (speed = 0) or speed (1) i: the model's <nominal>, else the
+ * magnitude of its start value where that is not 0, else 1 */
+double mdl_state_nominal(const mdl_model* m, int speed, int i);
 
 /* evaluates a scalar AST that uses numbers and parameters only (NAN if it uses anything else) */
 double mdl_eval_const(const mdl_model* m, const mdl_ast* e);
