@@ -692,7 +692,7 @@ static base_code build(const char* out_path, base_diags* diags, const fmu_input*
     for (int i = 0; i < nr; i++) base_buf_printf(&readme, " %s", rargs[i]);
     base_buf_puts(&readme, "\n\nadjusting the SUNDIALS include and library directories (an "
                            "importer that compiles\nthe <SourceFiles> itself must link the same "
-                           "four SUNDIALS libraries and -lm).\n");
+                           "SUNDIALS libraries and -lm, as above).\n");
     fmu_recipe_free(rargs, nr > 0 ? nr : 0);
     base_buf_free(&so_name);
     if (nr < 0) rc = BASE_ERR_INPUT;

@@ -1,6 +1,6 @@
 """modelDescription.xml declares <SourceFiles> for both interfaces, and fmpy's
 build_platform_binary rebuilds a working binary from sources/ alone (its own CMake project,
-linking the SUNDIALS libraries the README in sources/ names); sources/README.txt names the files
+linking the libraries the rebuild command in sources/README.txt names); sources/README.txt names the files
 that are there."""
 
 import re
@@ -13,8 +13,6 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
 
-SUNDIALS = ["libsundials_cvode.a", "libsundials_nvecserial.a", "libsundials_sunmatrixdense.a",
-            "libsundials_sunlinsoldense.a"]
 
 
 @pytest.fixture(scope="module")
@@ -59,10 +57,14 @@ def test_fmpy_rebuilds_the_binary_from_sources(fmu, tmp_path):
     so = unz / "binaries" / "linux64" / "pendulum.so"
     ref = simulate_fmu(str(unz), stop_time=1.0, output_interval=0.1, fmi_type="CoSimulation")
     so.unlink()
-    libdir = "/usr/lib/x86_64-linux-gnu"
+    # the libraries of the README's rebuild command (SUNDIALS archives, -lm), in its order
+    readme = (unz / "sources" / "README.txt").read_text()
+    command = next(l for l in readme.splitlines() if l.strip().startswith("cc "))
+    libs = [w for w in command.split() if w.endswith(".a") or (w.startswith("-l") and len(w) > 2)]
+    assert any("sundials" in w for w in libs), readme
     (tmp_path / "b").mkdir()
     build_platform_binary(unz, build_dir=tmp_path / "b", cmake_options={
-        "CMAKE_C_STANDARD_LIBRARIES:STRING": " ".join(f"{libdir}/{l}" for l in SUNDIALS) + " -lm",
+        "CMAKE_C_STANDARD_LIBRARIES:STRING": " ".join(libs),
         "CMAKE_POSITION_INDEPENDENT_CODE:BOOL": "ON",
     })
     assert so.is_file()
