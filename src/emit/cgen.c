@@ -225,6 +225,7 @@ static void set_label(labels* lb, sym_expr* h, const char* fmt, int i, int j) {
  * 1/D of the solve (rows and columns named by the dofs, in the elimination order), as they
  * appear in the hoisted equations */
 static labels step3_labels(const mb_system* s) {
+  if (s->formulation != MB_FORM_KANE || !s->M || !s->f) return (labels){NULL, 0};
   int n = s->n, ne = n * n + n + n + n * n;
   sym_expr** e = malloc((size_t)(ne + 1) * sizeof *e);
   if (!e) return (labels){NULL, 0};
@@ -275,7 +276,7 @@ static sym_expr** derivative_exprs(const mb_system* s) {
  * (Step 2) as soon as all it needs is there and before any u', so everything up to the last q'
  * is kinematics, and the rest the dynamics of Step 3 */
 static void derivative_sections(base_buf* out, const base_buf* body, const mb_system* s,
-                                const names* nm) {
+                                const names* nm, int first) {
   const char* text = body->data ? body->data : "";
   base_buf last = {0};
   base_buf_puts(&last, "  dx[");
@@ -284,18 +285,25 @@ static void derivative_sections(base_buf* out, const base_buf* body, const mb_sy
   const char* at = s->n ? strstr(text, last.data) : NULL;
   const char* split = at ? strchr(at, '\n') : NULL;
   base_buf_free(&last);
-  if (s->n) base_buf_puts(out, "  /* kinematical equations (Step 2): q' = S^-1 v */\n");
+  if (s->n && first) base_buf_puts(out, "  /* kinematical equations (Step 2): q' = S^-1 v */\n");
   if (!split) {
     base_buf_puts(out, text);
     return;
   }
   split++;
   base_buf_printf(out, "%.*s", (int)(split - text), text);
-  base_buf_puts(out,
-                "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
-                "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
-  for (int i = 0; i < s->n; i++) base_buf_printf(out, " %d", s->order[i] + 1);
-  base_buf_puts(out, ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
+  if (s->formulation == MB_FORM_KANE && s->order) {
+    base_buf_puts(out,
+                  "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
+                  "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
+    for (int i = 0; i < s->n; i++) base_buf_printf(out, " %d", s->order[i] + 1);
+    base_buf_puts(out, ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
+  } else {
+    base_buf_puts(out,
+                  "  /* dynamical equations (Step 3) by the articulated-body algorithm: articulated\n"
+                  "   * inertias and bias forces from the leaves inwards, then u' from the root outwards\n"
+                  "   * (src/mb/recursive.c) */\n");
+  }
   base_buf_puts(out, split);
 }
 
@@ -337,11 +345,19 @@ static void c_string(base_buf* out, const char* s) {
   base_buf_putc(out, '"');
 }
 
-/* whether the C text names `id` as a whole identifier */
+/* whether the C text names `id` as a whole identifier outside its comments */
 static int mentions(const char* text, const char* id) {
   size_t n = strlen(id);
-  for (const char* p = text ? strstr(text, id) : NULL; p; p = strstr(p + 1, id))
-    if (!(p > text && is_ident_char(p[-1])) && !is_ident_char(p[n])) return 1;
+  for (const char* p = text; p && *p;) {
+    if (p[0] == '/' && p[1] == '*') {
+      const char* end = strstr(p + 2, "*/");
+      p = end ? end + 2 : NULL;
+    } else if (!strncmp(p, id, n) && !(p > text && is_ident_char(p[-1])) && !is_ident_char(p[n])) {
+      return 1;
+    } else {
+      p++;
+    }
+  }
   return 0;
 }
 
@@ -400,7 +416,7 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
       sym_tape_print_c_notes(&body, t, tg, leaf_name, nm, 2, note, (void*)f->lb);
     if (f->sections) {
       base_buf sec = {0};
-      derivative_sections(&sec, &body, f->sections, nm);
+      derivative_sections(&sec, &body, f->sections, nm, 1);
       put_body(out, f->argn, &sec);
       base_buf_free(&sec);
     } else {
@@ -422,6 +438,12 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
       base_buf body = {0};
       sym_tape_print_c_range(&body, t, tg, leaf_name, nm, 2, bounds[i], bounds[i + 1], slot,
                              "kf_w", note, (void*)f->lb);
+      if (f->sections) {
+        base_buf sec = {0};
+        derivative_sections(&sec, &body, f->sections, nm, i == 0);
+        base_buf_free(&body);
+        body = sec;
+      }
       put_body(out, pargn, &body);
       base_buf_free(&body);
       base_buf_puts(out, "}\n\n");

@@ -58,10 +58,21 @@ static void header_row(base_buf* out, const char* const* names) {
   base_buf_puts(out, "</tr>\n");
 }
 
-/* the nominal the importer reads: modelDescription.xml writes no nominal attribute, so every
- * Real has FMI's default of 1 (which is also the runtime's kf_x_nominal); Integers have none */
-static const char* nominal_of(const emit_var* v) {
-  return v->type == EMIT_REAL ? "1" : "";
+/* the nominal the importer reads: the state's own where modelDescription.xml writes one (the
+ * runtime's kf_x_nominal holds the same), else FMI's default of 1 for a Real; Integers have none */
+static void nominal_cell(base_buf* out, const emit_var* v) {
+  if (v->type != EMIT_REAL) {
+    cell(out, "");
+    return;
+  }
+  base_buf b = {0};
+  if (v->has_nominal)
+    base_buf_double(&b, v->nominal);
+  else
+    base_buf_puts(&b, "1");
+  cell(out, b.data ? b.data : "");
+  if (b.failed) out->failed = 1;
+  base_buf_free(&b);
 }
 
 static void variables(base_buf* out, const emit_vartable* t) {
@@ -77,7 +88,7 @@ static void variables(base_buf* out, const emit_vartable* t) {
     cell(out, emit_variability_name(v->variability));
     cell(out, v->type == EMIT_INTEGER ? "Integer" : "Real");
     cell(out, v->unit ? v->unit : "");
-    cell(out, nominal_of(v));
+    nominal_cell(out, v);
     cell_double(out, v->has_start, v->start, v->type == EMIT_INTEGER);
     cell(out, v->description ? v->description : "");
     base_buf_puts(out, "</tr>\n");

@@ -782,7 +782,10 @@ static void choose(mb_work* w) {
     }
     if (failed(w)) break;
     sys->formed[f] = 1;
+    memcpy(d, sys->qdot, (size_t)n * sizeof *d);
     memcpy(d + n, sys->udot_of[f], (size_t)n * sizeof *d);
+    /* counted as the generated code computes them: parameter-only parts become constants */
+    sym_hoist_consts(CTX, 2 * n, d, d);
     sys->ops[f] = sym_count(CTX, 2 * n, d);
   }
   free(d);

@@ -10,6 +10,7 @@ work per step that a parameter change alone decides:
 - the same model gives the same bytes.
 """
 
+import json
 import re
 import subprocess
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 import pytest
 
 MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*/*.xml"))
-FUNCTION = re.compile(r"^(?:KF_RARELY_RUN )?(?:static )?(?:void|int) (\w+)\((.*?)\) \{\n(.*?)^\}",
+FUNCTION = re.compile(r"^(?:(?:KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) (\w+)\((.*?)\) \{\n(.*?)^\}",
                       re.S | re.M)
 STATEMENT = re.compile(r"^\s*(?:const double (z\d+)|(\w+\[\w+\])) = (.*?);(?: /\* [^*]* \*/)?$")
 CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log", "fabs",
@@ -67,22 +68,30 @@ def test_generated_model_c(kanefmu, model, tmp_path):
         for arr, idx in re.findall(r"\b(x|p|in|y|c|dx)\[(\w+)\]", fns[f][1]):
             assert idx in enums or (f, idx) == ("kf_constants", "k"), \
                 f"{f}: {arr}[{idx}] is not a named position"  # (the finiteness loop's c[k])
-    body = fns["kf_derivatives"][1]
+    # kf_derivatives, or the pieces it calls when it is long
+    parts = sorted((f for f in fns if re.fullmatch(r"kf_derivatives_part\d+", f)),
+                   key=lambda f: int(f[len("kf_derivatives_part"):]))
+    body = "".join(fns[f][1] for f in parts) if parts else fns["kf_derivatives"][1]
     assert "kinematical equations (Step 2)" in body
+    stats = json.loads(subprocess.run([str(kanefmu), "stats", str(model)], capture_output=True,
+                                      text=True, timeout=120, check=True).stdout)
+    kane = stats["formulation"] == "kane"
     if "u_" in code:
         assert "dynamical equations (Step 3)" in body
+        assert ("the mass matrix M" in body) == kane
         # Step 3's quantities named as equations.txt names them (here the force array; the
         # mass matrix and its factors wherever they take a statement of their own)
-        assert re.search(r"; /\* (?:[^*]*, )?f\[\d+\]", body)
-    if model.stem in ("satellite", "car", "chain10"):
-        assert re.search(r"; /\* M\[\d+\]\[\d+\]", body) and "/* 1/D[" in body
+        if kane:
+            assert re.search(r"; /\* (?:[^*]*, )?f\[\d+\]", body)
+    if model.stem in ("satellite", "car"):
+        assert kane and re.search(r"; /\* M\[\d+\]\[\d+\]", body) and "/* 1/D[" in body
     # (void) exactly for the arguments the body does not name
     for f, (args, fbody) in fns.items():
         if f.startswith("kf_jac_"):
             continue
         for a in re.findall(r"\*?\s*(\w+)(?:,|$)", args):
             voided = f"(void){a};" in fbody
-            rest = fbody.replace(f"(void){a};", "")
+            rest = re.sub(r"/\*.*?\*/", "", fbody.replace(f"(void){a};", ""), flags=re.S)
             used = re.search(rf"(?<![\w.]){a}\b", rest) is not None
             assert voided != used, f"{f}: argument {a} {'used' if used else 'unused'} " \
                                    f"{'but' if voided == used and used else 'and'} " \

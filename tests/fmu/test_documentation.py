@@ -69,15 +69,18 @@ def c_ops(code, fn):
     """operators of function fn in the generated C, counted on the text: a binary + or -, a
     sign change of a variable and a comparison are each an add (a negative number is not), * a
     multiply, / a divide, name( a call; one assignment per statement"""
-    body = re.search(r"\n(?:KF_RARELY_RUN )?(?:static )?(?:void|int) %s\(.*?\) \{\n(.*?)\n\}\n" % fn,
-                     code, re.S).group(1)
+    head = r"\n(?:(?:KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) %s\(.*?\) \{\n(.*?)\n\}\n"
+    # a long function is split into pieces fn_part0, fn_part1, ... that it calls in turn
+    parts = re.findall(head % (fn + r"_part\d+"), code, re.S)
+    body = "\n".join(parts) if parts else re.search(head % fn, code, re.S).group(1)
     n = {"adds": 0, "multiplies": 0, "divides": 0, "functions": 0, "assignments": 0}
     for line in body.splitlines():
-        m = re.match(r"\s*(?:const double \w+|(?:c|dx|y|z|ds)\[\d+\]) = (.*);$", line)
+        # a statement, with the label comment kf_derivatives may give it ("; /* M[2][5] */")
+        m = re.match(r"\s*(?:const double \w+|(?:c|dx|y|z|ds)\[\w+\]) = (.*?);(?: /\*.*\*/)?$", line)
         if not m:
             continue
         n["assignments"] += 1
-        rhs = re.sub(r"\[\d+\]", "", m.group(1))  # x[12] -> x
+        rhs = re.sub(r"\[\w+\]", "", m.group(1))  # x[12], x[X_q_theta] -> x
         toks = re.findall(r"[A-Za-z_]\w*\s*\(|[A-Za-z_]\w*|\d+\.?\d*(?:e[-+]?\d+)?|[<>]=?|==|!=|"
                           r"[-+*/()?:,]", rhs)
         prev = None
