@@ -664,6 +664,55 @@ static void deep(void) {
   sym_ctx_free(c);
 }
 
+/* a tape printed in two ranges: values the second range reads from the first pass through the
+ * scratch array, a slot is reused once its value is dead, the rest stay locals */
+static void split_ranges(void) {
+  sym_ctx* c = sym_ctx_new();
+  sym_expr* a = sym_symbol(c, SYM_COORD, 0, "a");
+  sym_expr* b = sym_symbol(c, SYM_COORD, 1, "b");
+  sym_expr* cc = sym_symbol(c, SYM_COORD, 2, "c");
+  sym_expr* d = sym_symbol(c, SYM_COORD, 3, "d");
+  sym_expr* z0 = sym_interm(c, sym_add(c, sym_mul(c, a, b), cc));
+  sym_expr* z1 = sym_interm(c, sym_add(c, sym_mul(c, z0, d), a));
+  sym_expr* z2 = sym_interm(c, sym_add(c, sym_mul(c, z1, cc), b));
+  sym_expr* o[1] = {sym_mul(c, z0, z2)};
+  sym_tape* t = sym_tape_build(c, 1, o);
+  CHECK(t && sym_tape_nstmts(t) == 4);
+  if (!t) return;
+  static const char* tg[] = {"y[0]"};
+  int bounds[3] = {0, 2, 4}, slot[3];
+  /* z0 and z1 cross into the second range; neither may share a slot */
+  CHECK(sym_tape_slots(t, 2, bounds, slot) == 2);
+  CHECK(slot[0] >= 0 && slot[1] >= 0 && slot[0] != slot[1] && slot[2] == -1);
+  base_buf b1 = {0}, b2 = {0};
+  sym_tape_print_c_range(&b1, t, tg, short_name, NULL, 0, 0, 2, slot, "w");
+  sym_tape_print_c_range(&b2, t, tg, short_name, NULL, 0, 2, 4, slot, "w");
+  char want1[200], want2[200];
+  snprintf(want1, sizeof want1,
+           "const double z0 = c + a*b;\nw[%d] = z0;\nconst double z1 = a + d*z0;\nw[%d] = z1;\n",
+           slot[0], slot[1]);
+  snprintf(want2, sizeof want2, "const double z2 = b + c*w[%d];\ny[0] = w[%d]*z2;\n", slot[1],
+           slot[0]);
+  CHECK(b1.data && strcmp(b1.data, want1) == 0);
+  CHECK(b2.data && strcmp(b2.data, want2) == 0);
+  if (b1.data && strcmp(b1.data, want1)) fprintf(stderr, "got:\n%s", b1.data);
+  if (b2.data && strcmp(b2.data, want2)) fprintf(stderr, "got:\n%s", b2.data);
+  base_buf_free(&b1);
+  base_buf_free(&b2);
+  sym_tape_free(t);
+  /* y = z2 alone, one statement a range: z0 is read in range 1 only, so z2 (defined in range 2)
+   * takes its slot again; z1, written in range 1 where z0 is still read, may not */
+  o[0] = z2;
+  t = sym_tape_build(c, 1, o);
+  CHECK(t && sym_tape_nstmts(t) == 4);
+  if (!t) return;
+  int b4[5] = {0, 1, 2, 3, 4}, s4[3];
+  CHECK(sym_tape_slots(t, 4, b4, s4) == 2);
+  CHECK(s4[0] >= 0 && s4[1] >= 0 && s4[0] != s4[1] && s4[2] == s4[0]);
+  sym_tape_free(t);
+  sym_ctx_free(c);
+}
+
 int main(void) {
   hand_checked();
   deep();
@@ -671,5 +720,6 @@ int main(void) {
   random_sets();
   compiled();
   determinism();
+  split_ranges();
   CHECK_DONE();
 }
