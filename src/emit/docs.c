@@ -108,8 +108,8 @@ static void op_counts(base_buf* out, const emit_cgen_stats* st) {
                 "of each piecewise if.</p>\n"
                 "<table id=\"opcounts\">\n");
   header_row(out, head);
-  op_row(out, "kf_derivatives", "state derivatives: kinematical equations, mass matrix, forces "
-         "and the solve; once per right-hand side", &st->derivatives);
+  op_row(out, "kf_derivatives", "state derivatives: the kinematical and the dynamical equations "
+         "of the chosen formulation; once per right-hand side", &st->derivatives);
   op_row(out, "kf_outputs", "the outputs", &st->outputs);
   op_row(out, "kf_constants", "parameter-only subexpressions, once per parameter change",
          &st->constants);
@@ -126,17 +126,24 @@ static const char* const rot_name[] = {"nonrecursive", "rotor", "recursive", "no
 static void formulation(base_buf* out, const mb_system* s) {
   const mdl_model* m = s->model;
   base_buf_printf(out,
-                  "<h2>Formulation</h2>\n<p id=\"formulation\">Kane's method in Sayers' "
-                  "vector/dyadic formalism: %d generalised speeds; the kinematical equations "
-                  "solved for q'; the mass matrix M (%d&times;%d, %d structural zeros) and the "
-                  "force array formed symbolically, M u' = f solved by a symbolic "
-                  "LDL<sup>T</sup> factorisation in a minimum-degree order (",
-                  s->n, s->n, s->n, s->nzeros);
-  for (int i = 0; i < s->n; i++) {
-    if (i) base_buf_puts(out, ", ");
-    emit_html_escape(out, s->u[s->order[i]]->name);
+                  "<h2>Formulation</h2>\n<p id=\"formulation\">Sayers' vector/dyadic formalism "
+                  "on Kane's method: %d generalised speed%s, the kinematical equations solved for "
+                  "q'; u' from the <b>%s</b> formulation: ",
+                  s->n, s->n == 1 ? "" : "s", mb_formulation_names[s->formulation]);
+  if (s->formulation == MB_FORM_KANE && s->order) {
+    base_buf_printf(out,
+                    "the mass matrix M (%d&times;%d, %d structural zeros) and the force array "
+                    "formed symbolically, M u' = f solved by a symbolic LDL<sup>T</sup> "
+                    "factorisation in a minimum-degree order (",
+                    s->n, s->n, s->nzeros);
+    for (int i = 0; i < s->n; i++) {
+      if (i) base_buf_puts(out, ", ");
+      emit_html_escape(out, s->u[s->order[i]]->name);
+    }
+    base_buf_printf(out, ") with %d fill-in entr%s.", s->fill, s->fill == 1 ? "y" : "ies");
+  } else {
+    base_buf_puts(out, "the articulated-body algorithm down and up the tree, Order(n).");
   }
-  base_buf_printf(out, ") with %d fill-in entr%s.", s->fill, s->fill == 1 ? "y" : "ies");
   if (m->nsmall) {
     base_buf_puts(out, " Declared small (sin x = x, cos x = 1, products of small terms dropped): ");
     for (int i = 0; i < m->nsmall; i++) {
@@ -146,7 +153,22 @@ static void formulation(base_buf* out, const mb_system* s) {
     }
     base_buf_puts(out, ".");
   }
-  base_buf_puts(out, "</p>\n<table id=\"bodies\">\n");
+  base_buf_puts(out,
+                "</p>\n<p>Operations of q' and u' of each formulation formed (the leaner is "
+                "chosen unless KANEFMU_FORMULATION forces one):</p>\n<table id=\"formulations\">\n");
+  static const char* const fhead[] = {"formulation", "adds", "multiplies + divides + calls",
+                                      "chosen", NULL};
+  header_row(out, fhead);
+  for (int f = 0; f < 2; f++) {
+    if (!s->formed[f]) continue;
+    base_buf_puts(out, "<tr>");
+    cell(out, mb_formulation_names[f]);
+    cell_long(out, s->ops[f].adds);
+    cell_long(out, s->ops[f].muls + s->ops[f].divs + s->ops[f].funs);
+    cell(out, (int)s->formulation == f ? "yes" : "");
+    base_buf_puts(out, "</tr>\n");
+  }
+  base_buf_puts(out, "</table>\n<table id=\"bodies\">\n");
   static const char* const head[] = {"body", "parent", "translation", "rotation",
                                      "mass lumped into", NULL};
   header_row(out, head);

@@ -171,3 +171,30 @@ def test_build_chart_refuses_a_file_that_is_no_png(kanefmu, repo_root, tmp_path)
                         "-o", str(out), f"--chart={bad}"], capture_output=True, text=True)
     assert r.returncode != 0 and "not a PNG file" in r.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize("forced", [None, "recursive"])
+def test_the_chosen_formulation_and_both_counts_match_stats(kanefmu, repo_root, tmp_path,
+                                                            forced):
+    import os
+    env = dict(os.environ)
+    env.pop("KANEFMU_FORMULATION", None)
+    if forced:
+        env["KANEFMU_FORMULATION"] = forced
+    model = repo_root / SAT
+    fmu = tmp_path / "s.fmu"
+    subprocess.run([str(kanefmu), "build", str(model), "-o", str(fmu)], check=True,
+                   capture_output=True, env=env)
+    st = json.loads(subprocess.run([str(kanefmu), "stats", str(model)], capture_output=True,
+                                   text=True, check=True, env=env).stdout)
+    page, _, _ = page_and_md(fmu)
+    text = page.get_element_by_id("formulation").text_content()
+    assert f"u' from the {st['formulation']} formulation" in text
+    assert ("LDLT factorisation" in text) == (st["formulation"] == "kane")
+    rows = {r["formulation"]: r for r in table(page, "formulations")}
+    for f in ("kane", "recursive"):
+        if f in st:
+            assert int(rows[f]["adds"]) == st[f]["adds"]
+            assert int(rows[f]["multiplies + divides + calls"]) == st[f]["muls_divs_funs"]
+            assert (rows[f]["chosen"] == "yes") == (f == st["formulation"])
+    assert st["formulation"] == (forced or "kane")  # the spacecraft is leaner with Kane's
