@@ -6,7 +6,7 @@
  * is accepted is restored and stepped: the instance must then return a valid status and finite
  * states, or refuse with fmi2Error/fmi2Discard; it must never crash or report NaN as a result.
  *
- *   build-asan/tests/robust/fuzz_fmu_state OUT/ tests/robust/seeds/state */
+ *   build-asan/tests/robust/fuzz_fmu_state OUT/ tests/robust/seed_state */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>

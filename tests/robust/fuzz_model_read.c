@@ -4,7 +4,7 @@
  * refusal must carry a place. The memory limit keeps one input's generation small.
  *
  * Run (the sanitizer tree of scripts/test.sh, configured with clang):
- *   build-asan/tests/robust/fuzz_model_read -max_len=4096 OUT/ tests/robust/seeds/model
+ *   build-asan/tests/robust/fuzz_model_read -max_len=4096 OUT/ tests/robust/seed_model
  *       tests/cli/corpus */
 #include <stdint.h>
 #include <stdlib.h>
