@@ -648,7 +648,7 @@ static int min_degree_order(int n, const sym_expr* const* M, int* order, int* fi
 }
 
 /* a pivot of the mass matrix is exactly zero: the dof moves nothing that has mass or inertia */
-static void singular(mb_work* w, int dof) {
+void mb_singular_dof(mb_work* w, int dof) {
   const mdl_dof* d = &w->m->dofs[dof];
   const mdl_body* b = &w->m->bodies[d->body];
   if (d->is_rotation)
@@ -700,7 +700,7 @@ static void solve(mb_work* w) {
       sym_expr* s = sym_interm(CTX, sym_addn(CTX, m, t));
       if (i == j) {
         if (sym_is_zero(s)) {
-          singular(w, o[j]);
+          mb_singular_dof(w, o[j]);
           free(W);
           free(t);
           free(y);

@@ -74,4 +74,7 @@ sym_vec mb_angvel(mb_work* w, int body);
 /* u' by the articulated-body algorithm (recursive.c), from the state of Steps 1-2 and the loads */
 void mb_recursive(mb_work* w, sym_expr** udot);
 
+/* the error for a dof whose pivot is exactly zero (formulate.c; recursive.c uses it too) */
+void mb_singular_dof(mb_work* w, int dof);
+
 #endif

@@ -419,6 +419,13 @@ static void backward(mb_work* w, rbody* R, int b) {
   }
   for (int a = 0; a < k; a++)
     for (int c = a; c < k; c++) D[6 * a + c] = D[6 * c + a] = I(w, dotn(w, 6, rb->S[a], 1, rb->U[c], 1));
+  /* a joint whose speeds move no articulated mass or inertia: the same error as Kane's pivot */
+  for (int a = 0; a < k; a++)
+    if (sym_is_zero(D[6 * a + a])) {
+      mb_singular_dof(w, rb->dof[a]);
+      return;
+    }
+  w->at = b; /* an error of the engine from here names this body */
   if (k == 1)
     rb->Dinv[0] = I(w, sym_div(CTX, sym_one(CTX), D[0]));
   else if (k > 1)
@@ -489,12 +496,19 @@ static void forward(mb_work* w, rbody* R, int b, sym_expr** udot) {
   for (int k = 0; k < 6; k++) rb->Acc[k] = I(w, A[k]);
 }
 
+/* each pass stops at the first error (a singular joint, the memory limit) */
+static int stopped(mb_work* w) { return (w->diags && w->diags->nerrors) || sym_error(w->ctx); }
+
 void mb_recursive(mb_work* w, sym_expr** udot) {
   int nb = w->m->nbodies;
   rbody* R = calloc((size_t)nb + 1, sizeof *R);
-  if (!R) return;
-  for (int b = 0; b < nb; b++) setup_body(w, R, b);
-  for (int b = nb - 1; b >= 0; b--) backward(w, R, b);
-  for (int b = 0; b < nb; b++) forward(w, R, b, udot);
+  if (!R) {
+    base_error(w->diags, BASE_ERR_MEMORY, (base_loc){w->m->file, 0, 0},
+               "forming the equations of motion: %s", base_oom_message());
+    return;
+  }
+  for (int b = 0; b < nb && !stopped(w); b++) setup_body(w, R, b);
+  for (int b = nb - 1; b >= 0 && !stopped(w); b--) backward(w, R, b);
+  for (int b = 0; b < nb && !stopped(w); b++) forward(w, R, b, udot);
   free(R);
 }

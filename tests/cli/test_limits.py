@@ -166,3 +166,19 @@ def test_the_model_path_cannot_inject_code(kanefmu, repo_root, tmp_path):
     r = run(kanefmu, "build", str(model), "-o", str(fmu), timeout=300)
     assert r.returncode == 0, r.stderr
     assert fmu.is_file()
+
+
+def test_a_singular_joint_past_40_speeds_is_named(kanefmu, tmp_path):
+    # past 40 speeds only the recursive formulation is formed: its zero articulated pivot once
+    # gave "division by zero" without a place (and stopping there, a crash)
+    text = chain(41).replace("</model>\n", "")
+    text += ('<body name="leaf" parent="l41" joint="0, 0, -1">'
+             '<translation dof="x" direction="l41.x"/></body>\n</model>\n')
+    model = tmp_path / "sing.xml"
+    model.write_text(text)
+    r = run(kanefmu, "stats", str(model))
+    assert r.returncode == 1, r.stderr
+    line = text.splitlines()[43]
+    col = line.index('dof="x"') + len('dof="') + 1
+    assert (f"{model}:44:{col}: error: the mass matrix is singular: translation 'x' of body "
+            "'leaf' moves no mass") in r.stderr, r.stderr
