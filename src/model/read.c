@@ -479,6 +479,34 @@ static void rewrite_schema_msg(char* out, size_t n, const char* el, const char* 
     snprintf(out, n, "<%s>: %s", el, b);
 }
 
+/* the first child of el that is text other than blanks, NULL if none */
+static const xmlNode* text_child(const xmlNode* el) {
+  if (!el || el->type != XML_ELEMENT_NODE) return NULL;
+  for (const xmlNode* c = el->children; c; c = c->next) {
+    if (c->type != XML_TEXT_NODE || !c->content) continue;
+    const char* s = (const char*)c->content;
+    if (s[strspn(s, " \t\r\n")]) return c;
+  }
+  return NULL;
+}
+
+/* where that text starts: its first non-blank characters searched from the line libxml2 gives
+ * the node (the line it ends on, for text over several lines), back to the element's line */
+static base_loc text_loc(reader* rd, const xmlNode* c) {
+  const mdl_text* t = &rd->r.text;
+  const char* s = (const char*)c->content;
+  s += strspn(s, " \t\r\n");
+  size_t k = strcspn(s, " \t\r\n<&");
+  int line = c->line > 0 && c->line <= t->nlines ? c->line : 1;
+  int stop = c->parent && c->parent->line > 0 ? c->parent->line : 1;
+  for (int ln = line; k > 0 && ln >= stop; ln--) {
+    size_t a = t->line_start[ln - 1], b = ln < t->nlines ? t->line_start[ln] : t->len;
+    for (size_t i = a; i + k <= b; i++)
+      if (memcmp(t->text + i, s, k) == 0) return mdl_text_loc(t, i, 1);
+  }
+  return el_loc(rd, c->parent);
+}
+
 static void on_schema_error(void* ud, xmlErrorPtr err) {
   reader* rd = ud;
   if (!err) return;
@@ -506,7 +534,10 @@ static void on_schema_error(void* ud, xmlErrorPtr err) {
   char out[480];
   rewrite_schema_msg(out, sizeof out, el, attr[0] ? attr : NULL, rest, node);
   base_loc l;
-  if (node && node->type == XML_ELEMENT_NODE)
+  const xmlNode* text = strstr(out, "must not contain text") ? text_child(node) : NULL;
+  if (text)
+    l = text_loc(rd, text);
+  else if (node && node->type == XML_ELEMENT_NODE)
     l = !attr[0]                          ? el_loc(rd, node)
         : strstr(out, "has no attribute") ? attr_name_loc(rd, node, attr)
                                           : attr_loc(rd, node, attr);

@@ -64,7 +64,9 @@ CASES = [
     ("schema_input_start", model('  <input name="u1" start="@@abc"/>'), "abc"),
     ("schema_experiment_stop", model('  <experiment stop="@@soon"/>'), "soon"),
     ("schema_body_no_parent", model('  @@<body name="b" mass="1"/>'), "parent"),
-    ("schema_text_content", model("  hello").replace("<model", "@@<model"), "<model> must not contain text"),
+    ("schema_text_content", model("  @@hello"), "<model> must not contain text"),
+    ("schema_text_in_body", model(body("").replace("<rotation", "@@stray <rotation")),
+     "<body> must not contain text"),
     # ---- names -----------------------------------------------------------------------------
     ("name_unknown", model('  <parameter name="a" value="@@bb + 1"/>'), "unknown name 'bb'"),
     ("name_typo", model('  <parameter name="alpha" value="1"/>', '  <parameter name="b" value="@@alpah"/>'),
