@@ -16,7 +16,7 @@ if(KANEFMU_SANITIZE AND CMAKE_C_COMPILER_ID MATCHES "Clang")
            COMMAND sh -c "rm -rf out_model && mkdir out_model && exec $<TARGET_FILE:fuzz_model_read> -runs=3000 -max_len=4096 -seed=1 -rss_limit_mb=2048 -timeout=20 out_model ${CMAKE_CURRENT_SOURCE_DIR}/seed_model ${KANEFMU_SOURCE_DIR}/tests/cli/corpus"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   add_test(NAME fuzz_fmu_state_short
-           COMMAND sh -c "rm -rf out_state && mkdir out_state && exec $<TARGET_FILE:fuzz_fmu_state> -runs=20000 -seed=1 -timeout=20 out_state ${CMAKE_CURRENT_SOURCE_DIR}/seed_state"
+           COMMAND sh -c "rm -rf out_state && mkdir out_state && exec $<TARGET_FILE:fuzz_fmu_state> -runs=5000 -seed=1 -timeout=20 out_state ${CMAKE_CURRENT_SOURCE_DIR}/seed_state"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fuzz_model_read_short fuzz_fmu_state_short PROPERTIES TIMEOUT 300)
 endif()

@@ -70,7 +70,8 @@ static void test_xml_and_schema(void) {
                "stop of <experiment>: 'soon' is not a number");
   EXPECT_ERROR(MODEL("  <body name='B' parent='N'><rotation dofs='a' axes='x'/></body>\n"), "x'/>",
                "axes of <rotation>: 'x' is not an integer");
-  EXPECT_ERROR(MODEL("  <gravity vector='N.x'>down</gravity>\n"), "<gravity",
+  /* at the text itself, not at the element that holds it */
+  EXPECT_ERROR(MODEL("  <gravity vector='N.x'>down</gravity>\n"), "down",
                "<gravity> must not contain text");
   EXPECT_ERROR("<model/>\n", "<model", "<model> needs the attribute 'name'");
 }
