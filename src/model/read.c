@@ -3,7 +3,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <libxml/parser.h>
 #include <libxml/tree.h>
@@ -11,10 +13,6 @@
 #include <libxml/xmlschemas.h>
 
 #include "model/internal.h"
-
-#ifndef KANEFMU_SCHEMA_DIR
-#define KANEFMU_SCHEMA_DIR "."
-#endif
 
 /* where an element's start tag is in the raw text: '<' and one past '>' */
 typedef struct {
@@ -49,7 +47,7 @@ static size_t skip_past(const char* t, size_t n, size_t i, const char* marker) {
 }
 
 /* finds the next start tag from *cursor; it must be `qname` (start tags come in document order) */
-static int find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname, elpos* out) {
+int mdl_xml_find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname, mdl_elpos* out) {
   size_t i = *cursor;
   while (i < n) {
     if (t[i] != '<') {
@@ -106,10 +104,10 @@ static void index_elements(reader* rd, xmlNode* node, size_t* cursor) {
       snprintf(qname, sizeof qname, "%s:%s", (const char*)c->ns->prefix, (const char*)c->name);
     else
       snprintf(qname, sizeof qname, "%s", (const char*)c->name);
-    elpos p;
+    mdl_elpos p;
     c->_private = NULL;
-    if (find_start_tag(rd->r.text.text, rd->r.text.len, cursor, qname, &p)) {
-      elpos* q = base_arena_alloc(arena(rd), sizeof *q);
+    if (mdl_xml_find_start_tag(rd->r.text.text, rd->r.text.len, cursor, qname, &p)) {
+      mdl_elpos* q = base_arena_alloc(arena(rd), sizeof *q);
       if (q) *q = p;
       c->_private = q;
     }
@@ -118,7 +116,7 @@ static void index_elements(reader* rd, xmlNode* node, size_t* cursor) {
 }
 
 /* the value of attribute `name` in a start tag: [*vs, *ve) */
-static int find_attr(const char* t, const elpos* p, const char* name, size_t* vs, size_t* ve,
+int mdl_xml_find_attr(const char* t, const mdl_elpos* p, const char* name, size_t* vs, size_t* ve,
                      size_t* name_start) {
   size_t i = p->start + 1, end = p->end, k = strlen(name);
   while (i < end && !is_ws(t[i]) && t[i] != '>' && t[i] != '/') i++;
@@ -233,7 +231,7 @@ static int decode_attr(reader* rd, size_t vs, size_t ve, mdl_span* sp) {
 }
 
 static size_t el_offset(reader* rd, const xmlNode* el) {
-  const elpos* p = el->_private;
+  const mdl_elpos* p = el->_private;
   if (p) return p->start;
   long line = xmlGetLineNo(el);
   if (line > 0 && line <= rd->r.text.nlines) return rd->r.text.line_start[line - 1];
@@ -249,9 +247,9 @@ static int get_attr(reader* rd, xmlNode* el, const char* name, mdl_span* sp) {
   if (!v) return 0;
   memset(sp, 0, sizeof *sp);
   sp->text = &rd->r.text;
-  const elpos* p = el->_private;
+  const mdl_elpos* p = el->_private;
   size_t vs, ve;
-  if (!(p && find_attr(rd->r.text.text, p, name, &vs, &ve, NULL) &&
+  if (!(p && mdl_xml_find_attr(rd->r.text.text, p, name, &vs, &ve, NULL) &&
         decode_attr(rd, vs, ve, sp) == 0 && strcmp(sp->s, (const char*)v) == 0)) {
     /* the raw text does not show the value (entities): every byte at the element start */
     sp->s = base_arena_strdup(arena(rd), (const char*)v);
@@ -277,9 +275,9 @@ static base_loc attr_loc(reader* rd, xmlNode* el, const char* name) {
 
 /* where an attribute's name is (for "no such attribute") */
 static base_loc attr_name_loc(reader* rd, xmlNode* el, const char* name) {
-  const elpos* p = el->_private;
+  const mdl_elpos* p = el->_private;
   size_t vs, ve, ns;
-  if (p && find_attr(rd->r.text.text, p, name, &vs, &ve, &ns))
+  if (p && mdl_xml_find_attr(rd->r.text.text, p, name, &vs, &ve, &ns))
     return mdl_text_loc(&rd->r.text, ns, 0);
   return el_loc(rd, el);
 }
@@ -355,7 +353,8 @@ static void on_xml_error(void* ud, xmlErrorPtr err) {
   snprintf(msg, sizeof msg, "%s", err->message ? err->message : "malformed XML");
   strip_newline(msg);
   const mdl_text* t = &rd->r.text;
-  base_loc l = {t->diag_path, err->line, err->int2};
+  /* a place is always given: the start of the file when libxml2 has none */
+  base_loc l = {t->diag_path, err->line >= 1 ? err->line : 1, err->line >= 1 ? err->int2 : 1};
   if (err->line >= 1 && err->line <= t->nlines && err->int2 >= 1) {
     size_t ls = t->line_start[err->line - 1], off = ls + (size_t)err->int2 - 1;
     if (off > t->len) off = t->len;
@@ -372,6 +371,26 @@ static void on_xml_error(void* ud, xmlErrorPtr err) {
       while (i > ls && t->text[i] != '&') i--;
       if (t->text[i] == '&') l = mdl_text_loc(t, i, 1);
       snprintf(msg, sizeof msg, "a bare '&': write '&' as &amp; and '<' as &lt;");
+    } else if (err->code == XML_ERR_ATTRIBUTE_REDEFINED && err->str1) {
+      /* libxml2 stops at the end of the tag: point at the second `name=` instead */
+      const char* nm = (const char*)err->str1;
+      size_t k = strlen(nm), first = 0, at = 0, i = off < t->len ? off : t->len;
+      while (i > ls && t->text[i] != '<') i--;
+      for (size_t j = i; j + k < off && j + k < t->len; j++)
+        if (memcmp(t->text + j, nm, k) == 0 && (t->text[j + k] == '=' || t->text[j + k] == ' ') &&
+            j > 0 && (t->text[j - 1] == ' ' || t->text[j - 1] == '\n' || t->text[j - 1] == '\t')) {
+          if (!first) first = j + 1;
+          else at = j;
+        }
+      if (at) l = mdl_text_loc(t, at, 1);
+      snprintf(msg, sizeof msg, "attribute '%s' is given twice", nm);
+    } else if (err->code == XML_ERR_ENTITY_LOOP) {
+      size_t i = off < t->len ? off : t->len - 1;
+      while (i > ls && t->text[i] != '&') i--;
+      if (t->text[i] == '&') l = mdl_text_loc(t, i, 1);
+      snprintf(msg, sizeof msg,
+               "an entity that expands without bound (entities are not supported: write out "
+               "the text)");
     } else if (err->code == XML_ERR_LT_IN_ATTRIBUTE) {
       snprintf(msg, sizeof msg, "'<' in an attribute value: write it as &lt;");
     }
@@ -498,38 +517,9 @@ static void on_schema_error(void* ud, xmlErrorPtr err) {
   mdl_err(&rd->r, BASE_ERR_INPUT, l, "%s", out);
 }
 
-char* mdl_schema_load(const char* dir) {
-  char path[4096];
-  snprintf(path, sizeof path, "%s/kanefmu-model.xsd", dir);
-  FILE* f = fopen(path, "rb");
-  if (f) {
-    /* the source tree's copy, when it is there; else the copy built into the library */
-    char* s = NULL;
-    size_t n = 0, cap = 0;
-    for (;;) {
-      if (n + 4096 + 1 > cap) {
-        cap = cap ? 2 * cap : 16384;
-        char* t = realloc(s, cap);
-        if (!t) {
-          free(s);
-          fclose(f);
-          return mdl_schema_text();
-        }
-        s = t;
-      }
-      size_t k = fread(s + n, 1, 4096, f);
-      n += k;
-      if (k < 4096) break;
-    }
-    fclose(f);
-    s[n] = 0;
-    return s;
-  }
-  return mdl_schema_text();
-}
-
 static int validate(reader* rd) {
-  char* xsd = mdl_schema_load(KANEFMU_SCHEMA_DIR);
+  /* the copy built into the library is the only schema: the tool never reads its sources */
+  char* xsd = mdl_schema_text();
   if (!xsd) {
     mdl_err(&rd->r, BASE_ERR_MEMORY, (base_loc){NULL, 0, 0}, "out of memory loading the schema");
     return -1;
@@ -604,6 +594,9 @@ static void add_dof(reader* rd, int body, int is_rot, int slot, const char* name
                     int* out) {
   mdl_model* m = rd->r.m;
   int i = m->ndofs++;
+  if (i == MDL_MAX_DOFS)
+    mdl_err(&rd->r, BASE_ERR_LIMIT, loc, "too many dofs: '%s' is dof %d, the limit is %d", name,
+            i + 1, MDL_MAX_DOFS);
   mdl_dof* f = &m->dofs[i];
   f->name = name;
   f->body = body;
@@ -730,7 +723,16 @@ static void declare_all(reader* rd) {
         if (is(j, "translation")) ndof++;
         if (is(j, "rotation")) ndof += 3;
       }
+      if (m->nbodies == MDL_MAX_BODIES + 1)
+        mdl_err(&rd->r, BASE_ERR_LIMIT, el_loc(rd, c),
+                "too many bodies: this is body %d, the limit is %d", m->nbodies, MDL_MAX_BODIES);
     }
+    int nitems = m->nparams + m->ninputs + rd->nuser_points + m->nloads + m->noutputs +
+                 rd->ninitial_el + rd->nsmall_el;
+    if (nitems == MDL_MAX_ITEMS + 1)
+      mdl_err(&rd->r, BASE_ERR_LIMIT, el_loc(rd, c),
+              "too many elements: this is element %d besides the bodies, the limit is %d", nitems,
+              MDL_MAX_ITEMS);
   }
   m->npoints = 1 + 2 * m->nbodies + rd->nuser_points;
   m->params = alloc_array(rd, m->nparams, sizeof *m->params);
@@ -1020,25 +1022,24 @@ static void cross3(double out[3], const double a[3], const double b[3]) {
   out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-/* a constant vector fixed in one frame, as a unit 3-vector; -1 when zero */
+/* a constant vector fixed in one frame, as a unit 3-vector; -1 when zero, -2 when not finite */
 static int unit_value(double u[3], const mdl_model* m, const mdl_ast* e) {
   if (mdl_eval_any(u, m, e) != 1) return -1;
   double n = norm3(u);
-  if (!(n > 0) || !isfinite(n)) return -1;
+  if (!isfinite(n)) return -2;
+  if (!(n > 0)) return -1;
   for (int k = 0; k < 3; k++) u[k] /= n;
   return 0;
 }
 
+static const char* const xyz[3] = {"x", "y", "z"};
+
 static void check_inertia(reader* rd, const mdl_body* b, base_loc l) {
+  static const char* const parts[6] = {"Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"};
   double I[6], lam[3];
-  for (int k = 0; k < 6; k++) {
-    I[k] = mdl_eval_const(rd->r.m, b->inertia[k]);
-    if (!isfinite(I[k])) {
-      mdl_err(&rd->r, BASE_ERR_MATH, b->inertia[k]->loc,
-              "inertia of body '%s': value %d is not a finite number", b->name, k + 1);
-      return;
-    }
-  }
+  if (mdl_check_finite(&rd->r, b->inertia, 6, whatf(rd, "inertia of body '%s'", b->name), parts))
+    return;
+  for (int k = 0; k < 6; k++) I[k] = mdl_eval_const(rd->r.m, b->inertia[k]);
   mdl_sym3_eig(lam, I);
   double scale = fmax(fabs(lam[0]), fabs(lam[2]));
   double tol = 1e-9 * scale;
@@ -1071,12 +1072,16 @@ static void read_body(reader* rd, int bi) {
       mdl_err(&rd->r, BASE_ERR_MATH, st[0], "mass of body '%s' is negative (%g)", b->name, mass);
   }
   cx.what = whatf(rd, "cm of body '%s'", b->name);
-  if (expr_attr(rd, el, "cm", 3, MDL_SCALAR, &cx, b->cm, st) == 0)
+  rc = expr_attr(rd, el, "cm", 3, MDL_SCALAR, &cx, b->cm, st);
+  if (rc == 0)
     for (int k = 0; k < 3; k++) b->cm[k] = num_node(rd, 0, b->loc);
+  if (rc > 0) mdl_check_finite(&rd->r, b->cm, 3, cx.what, xyz);
   for (int k = 0; k < 3; k++) m->points[b->cm_point].at[k] = b->cm[k];
   cx.what = whatf(rd, "joint of body '%s'", b->name);
-  if (expr_attr(rd, el, "joint", 3, MDL_SCALAR, &cx, b->joint, st) == 0)
+  rc = expr_attr(rd, el, "joint", 3, MDL_SCALAR, &cx, b->joint, st);
+  if (rc == 0)
     for (int k = 0; k < 3; k++) b->joint[k] = num_node(rd, 0, b->loc);
+  if (rc > 0) mdl_check_finite(&rd->r, b->joint, 3, cx.what, xyz);
   cx.what = whatf(rd, "inertia of body '%s'", b->name);
   rc = expr_attr(rd, el, "inertia", 6, MDL_SCALAR, &cx, b->inertia, st);
   if (rc == 0)
@@ -1098,8 +1103,10 @@ static void read_body(reader* rd, int bi) {
       nt++;
       continue;
     }
-    if (unit_value(dirs[nt], m, b->trans_dir[nt]) < 0) {
-      mdl_err(&rd->r, BASE_ERR_MATH, st[0], "direction of translation '%s' is zero", dof);
+    int uv = unit_value(dirs[nt], m, b->trans_dir[nt]);
+    if (uv < 0) {
+      mdl_err(&rd->r, BASE_ERR_MATH, st[0], "direction of translation '%s' is %s", dof,
+              uv == -2 ? "not finite" : "zero");
       dirs_ok = 0;
     } else if (dirs_ok && nt == 1) {
       double x[3];
@@ -1134,12 +1141,16 @@ static void read_body(reader* rd, int bi) {
   dcx.what = whatf(rd, "ref of body '%s'", b->name);
   int hf = expr_attr(rd, rel, "ref", 1, MDL_VECTOR, &dcx, &b->d_ref, &fst);
   if (hr < 0 || hf < 0) return;
-  if (hr > 0 && unit_value(rot, m, b->d_rot) < 0) {
-    mdl_err(&rd->r, BASE_ERR_MATH, rst, "rot of body '%s' is zero", b->name);
+  int uv = hr > 0 ? unit_value(rot, m, b->d_rot) : 0;
+  if (uv < 0) {
+    mdl_err(&rd->r, BASE_ERR_MATH, rst, "rot of body '%s' is %s", b->name,
+            uv == -2 ? "not finite" : "zero");
     return;
   }
-  if (hf > 0 && unit_value(ref, m, b->d_ref) < 0) {
-    mdl_err(&rd->r, BASE_ERR_MATH, fst, "ref of body '%s' is zero", b->name);
+  uv = hf > 0 ? unit_value(ref, m, b->d_ref) : 0;
+  if (uv < 0) {
+    mdl_err(&rd->r, BASE_ERR_MATH, fst, "ref of body '%s' is %s", b->name,
+            uv == -2 ? "not finite" : "zero");
     return;
   }
   double x[3];
@@ -1165,7 +1176,8 @@ static void read_points(reader* rd) {
     p->body = b < -1 ? -1 : b;
     mdl_cx cx = cx_make(whatf(rd, "position of point '%s'", p->name), 0);
     base_loc st[3];
-    expr_attr(rd, el, "at", 3, MDL_SCALAR, &cx, p->at, st);
+    if (expr_attr(rd, el, "at", 3, MDL_SCALAR, &cx, p->at, st) > 0)
+      mdl_check_finite(&rd->r, p->at, 3, cx.what, xyz);
   }
 }
 
@@ -1217,6 +1229,11 @@ static void read_loads(reader* rd) {
     cx.what = str_printf(
         rd, l->kind == MDL_FORCE ? "vector of force '%s'" : "vector of moment '%s'", l->name);
     expr_attr(rd, el, "vector", 1, MDL_VECTOR, &cx, &l->expr, &st);
+    /* on N alone it moves nothing: said, since it is most likely a body name left out */
+    if (b == -1 && l->reaction == -2)
+      mdl_warn(&rd->r, attr_loc(rd, el, "body"),
+               "%s '%s' acts on N and has no reaction body: it has no effect on the model", kind,
+               l->name);
   }
 }
 
@@ -1310,7 +1327,10 @@ static void read_rest(reader* rd) {
   if (rd->gravity_el) {
     mdl_cx cx = cx_make("gravity", MDL_ALLOW_UNITS);
     cx.frame = -1;
-    expr_attr(rd, rd->gravity_el, "vector", 1, MDL_VECTOR, &cx, &m->gravity, &st);
+    double g[3];
+    if (expr_attr(rd, rd->gravity_el, "vector", 1, MDL_VECTOR, &cx, &m->gravity, &st) > 0 &&
+        mdl_eval_any(g, m, m->gravity) == 1 && !(isfinite(g[0]) && isfinite(g[1]) && isfinite(g[2])))
+      mdl_err(&rd->r, BASE_ERR_MATH, st, "gravity is not finite (%g, %g, %g)", g[0], g[1], g[2]);
   }
   for (int k = 0; k < rd->nsmall_el; k++) {
     mdl_span sp;
@@ -1353,13 +1373,70 @@ static void read_rest(reader* rd) {
   }
 }
 
+/* entities declared in a DOCTYPE are not expanded (the schema validator cannot see through
+ * them, and the places of what they hold would be lost): the first reference to one is an error
+ * at the reference itself */
+static int refuse_entities(reader* rd) {
+  xmlDtdPtr dtd = rd->doc->intSubset;
+  if (!dtd) return 0;
+  const mdl_text* t = &rd->r.text;
+  size_t best = (size_t)-1;
+  const char* name = NULL;
+  for (xmlNode* c = dtd->children; c; c = c->next) {
+    if (c->type != XML_ENTITY_DECL || !c->name) continue;
+    size_t k = strlen((const char*)c->name);
+    for (const char* p = strchr(t->text, '&'); p; p = strchr(p + 1, '&')) {
+      size_t at = (size_t)(p - t->text);
+      if (strncmp(p + 1, (const char*)c->name, k) == 0 && p[k + 1] == ';' && at < best &&
+          p > t->text && !(p[-1] == '!' || p[-1] == '%')) {
+        /* inside the DOCTYPE itself a reference belongs to a declaration: skip those */
+        const char* close = strstr(t->text, "]>");
+        if (close && p < close) continue;
+        best = at;
+        name = (const char*)c->name;
+        break;
+      }
+    }
+  }
+  if (!name) return 0;
+  mdl_err(&rd->r, BASE_ERR_INPUT, mdl_text_loc(t, best, 1),
+          "the entity '&%s;' is not supported: write out the text it stands for", name);
+  return -1;
+}
+
 void mdl_free(mdl_model* m) {
   if (!m) return;
   base_arena_free(&m->arena);
   free(m);
 }
 
+/* a URDF document: converted into a model's text, which is read as any model file. Diagnostics of
+ * that second reading would point into the converted text, so they keep only the file name. */
+static mdl_model* read_urdf(reader* rd, const char* path, const mdl_read_options* o) {
+  base_diags* d = rd->r.d;
+  base_buf conv = {0};
+  int rc = mdl_urdf_convert(&conv, rd->root, &rd->r.text, o ? o->urdf : NULL, d);
+  xmlFreeDoc(rd->doc);
+  mdl_names_free(&rd->r.names);
+  mdl_free(rd->r.m);
+  if (rc < 0) {
+    base_buf_free(&conv);
+    return NULL;
+  }
+  if (o && o->converted) base_buf_puts(o->converted, conv.data);
+  int n0 = d->n;
+  mdl_model* m = mdl_read_string(conv.data, path, d);
+  base_buf_free(&conv);
+  for (int i = n0; i < d->n; i++) d->items[i].loc.line = d->items[i].loc.col = 0;
+  return m;
+}
+
 mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags) {
+  return mdl_read_string_opts(text, path, NULL, diags);
+}
+
+mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_read_options* o,
+                                base_diags* diags) {
   base_diags local;
   memset(&local, 0, sizeof local);
   if (!diags) diags = &local;
@@ -1386,14 +1463,20 @@ mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags
   memcpy(copy, text, len + 1);
   mdl_text_init(&rd.r.text, &m->arena, copy, len, path, m->file);
 
+  if (strspn(copy, " \t\r\n") == len) {
+    base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1},
+               "the model file is empty (a model is a <model> element)");
+    goto fail;
+  }
   xmlSetStructuredErrorFunc(&rd, on_xml_error);
   rd.doc = xmlReadMemory(copy, (int)len, path, NULL, XML_PARSE_NONET);
   xmlSetStructuredErrorFunc(NULL, NULL);
   if (!rd.doc || rd.xml_failed) {
     if (!rd.xml_failed)
-      base_error(diags, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "XML: cannot parse the model");
+      base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1}, "XML: cannot parse the model");
     goto fail;
   }
+  if (refuse_entities(&rd) < 0) goto fail;
   rd.root = xmlDocGetRootElement(rd.doc);
   if (!rd.root) {
     base_error(diags, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "XML: no root element");
@@ -1401,6 +1484,13 @@ mdl_model* mdl_read_string(const char* text, const char* path, base_diags* diags
   }
   size_t cursor = 0;
   index_elements(&rd, rd.root, &cursor);
+  if (!xmlStrcmp(rd.root->name, BAD_CAST "robot") && !rd.root->ns) {
+    m = read_urdf(&rd, path, o);
+    if (!m && diags->nerrors == nerr0)
+      base_error(diags, BASE_ERR_INPUT, (base_loc){path, 0, 0}, "cannot read the URDF file");
+    if (diags == &local) base_diags_free(&local);
+    return m;
+  }
   if (validate(&rd) < 0) goto fail;
 
   m->name = attr_str(&rd, rd.root, "name", "");
@@ -1433,11 +1523,25 @@ fail:
 }
 
 mdl_model* mdl_read_file(const char* path, base_diags* diags) {
+  return mdl_read_file_opts(path, NULL, diags);
+}
+
+mdl_model* mdl_read_file_opts(const char* path, const mdl_read_options* o, base_diags* diags) {
   FILE* f = fopen(path, "rb");
   if (!f) {
     base_error(diags, BASE_ERR_IO, (base_loc){path, 0, 0}, "cannot open: %s", strerror(errno));
     return NULL;
   }
+  const size_t limit = MDL_MAX_FILE_BYTES;
+  struct stat st;
+  if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && (uintmax_t)st.st_size > limit) {
+    fclose(f);
+    base_error(diags, BASE_ERR_LIMIT, (base_loc){path, 0, 0},
+               "model file too large: %jd bytes, the limit is %zu (%zu MiB)", (intmax_t)st.st_size,
+               limit, limit >> 20);
+    return NULL;
+  }
+  /* what has no size (a pipe, a device) is read up to the limit and no further */
   char* s = NULL;
   size_t n = 0, cap = 0;
   for (;;) {
@@ -1454,6 +1558,14 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags) {
     }
     size_t k = fread(s + n, 1, 65536, f);
     n += k;
+    if (n > limit) {
+      free(s);
+      fclose(f);
+      base_error(diags, BASE_ERR_LIMIT, (base_loc){path, 0, 0},
+                 "model file too large: more than %zu bytes (%zu MiB), the limit", limit,
+                 limit >> 20);
+      return NULL;
+    }
     if (k < 65536) break;
   }
   int err = ferror(f);
@@ -1465,11 +1577,18 @@ mdl_model* mdl_read_file(const char* path, base_diags* diags) {
   }
   s[n] = 0;
   if (memchr(s, 0, n)) {
+    size_t at = (size_t)((char*)memchr(s, 0, n) - s);
+    int line = 1, col = 1;
+    for (size_t i = 0; i < at; i++) {
+      if (s[i] == '\n') line++, col = 1;
+      else col++;
+    }
     free(s);
-    base_error(diags, BASE_ERR_INPUT, (base_loc){path, 1, 1}, "not a text file (contains NUL)");
+    base_error(diags, BASE_ERR_INPUT, (base_loc){path, line, col},
+               "not a text file (contains a NUL byte)");
     return NULL;
   }
-  mdl_model* m = mdl_read_string(s, path, diags);
+  mdl_model* m = mdl_read_string_opts(s, path, o, diags);
   free(s);
   return m;
 }

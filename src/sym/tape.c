@@ -38,16 +38,10 @@ enum {
   PAIR_MAX_ITEMS = 64
 };
 
-static int g_pair_cse = 1;
-
-/* not declared in tape.h (yet): pairwise CSE on (default) or off, for measurements */
-void sym_tape_set_pair_cse(int on);
-void sym_tape_set_pair_cse(int on) { g_pair_cse = on != 0; }
-
 /* grows arr (of cap elements) to hold need elements; clears ok on failure */
 #define VGROW(ok, arr, cap, need)                              \
   do {                                                         \
-    if ((need) > (cap)) {                                      \
+    if ((need) > (cap) || !(arr)) { /* never NULL: arr + 0 is defined */ \
       uint32_t nc_ = (cap) ? (cap) : 16;                       \
       while (nc_ < (need)) nc_ *= 2;                           \
       void* np_ = realloc((arr), (size_t)nc_ * sizeof *(arr)); \
@@ -99,6 +93,7 @@ typedef struct {
   uint32_t n, off;
   double num;
   const sym_expr* sym;
+  const sym_expr* src; /* the first DAG node lowered to it, for sym_tape_print_c_notes */
 } irnode;
 
 typedef struct {
@@ -455,6 +450,7 @@ static void lower_all(ir* g, int nout, sym_expr* const* outs, int32_t* out_ir) {
       sp--;
       int32_t r = lower_node(g, e);
       if (g->ok) g->of_id[e->id] = r;
+      if (g->ok && !g->nd[r].src) g->nd[r].src = e;
     }
     if (g->ok) out_ir[o] = of(g, outs[o]);
   }
@@ -1020,6 +1016,7 @@ typedef struct {
 typedef struct {
   int32_t out; /* output index, -1 for a temporary */
   uint32_t root;
+  const sym_expr* src; /* a temporary: the DAG node it computes, if one does */
 } stmt;
 
 struct sym_tape {
@@ -1222,7 +1219,7 @@ static uint32_t ct_negate(ctb* b, uint32_t c) {
     return c;
   }
   if (d->type == CT_ADD) {
-    uint32_t* k = b->t->kid + d->kid;
+    uint32_t* k = b->t->kid ? b->t->kid + d->kid : NULL;
     char* op = b->t->kop + d->kid;
     uint32_t plus = 0;
     for (uint32_t i = 1; i < d->n; i++) {
@@ -1390,6 +1387,12 @@ typedef struct {
   const sym_tape* t;
   sym_name_fn name;
   void* ud;
+  const int* tstart; /* split printing: statement defining each temporary, else NULL */
+  const int* slot;
+  const char* scratch;
+  int s0;            /* first statement of the range being printed */
+  sym_note_fn note;  /* a comment after a temporary's statement, or NULL */
+  void* nud;
 } printer;
 
 static void put_lit(base_buf* b, double v) {
@@ -1409,7 +1412,7 @@ static void ct_print(const printer* p, uint32_t c, int minprec) {
   base_buf* b = p->b;
   int paren = ct_prec(t, c) < minprec;
   if (paren) base_buf_putc(b, '(');
-  const uint32_t* k = t->kid + d->kid;
+  const uint32_t* k = t->kid ? t->kid + d->kid : NULL;
   switch (d->type) {
     case CT_LIT: put_lit(b, d->lit); break;
     case CT_SYM:
@@ -1418,7 +1421,12 @@ static void ct_print(const printer* p, uint32_t c, int minprec) {
       else
         base_buf_puts(b, d->sym->name ? d->sym->name : "?");
       break;
-    case CT_TEMP: base_buf_printf(b, "z%u", d->kid); break;
+    case CT_TEMP:
+      if (p->tstart && p->tstart[d->kid] < p->s0)
+        base_buf_printf(b, "%s[%d]", p->scratch, p->slot[d->kid]);
+      else
+        base_buf_printf(b, "z%u", d->kid);
+      break;
     case CT_NEG:
       base_buf_putc(b, '-');
       ct_print(p, k[0], 4);
@@ -1492,7 +1500,7 @@ static double leaf_eval(sym_ctx* ctx, const sym_expr* s, const sym_env* env) {
 /* evaluates in the order the printed C does */
 static double ct_eval(const sym_tape* t, uint32_t c, const double* tmp, const sym_env* env) {
   const ctnode* d = &t->ct[c];
-  const uint32_t* k = t->kid + d->kid;
+  const uint32_t* k = t->kid ? t->kid + d->kid : NULL;
   switch (d->type) {
     case CT_LIT: return d->lit;
     case CT_SYM: return leaf_eval(t->ctx, d->sym, env);
@@ -1584,8 +1592,9 @@ static int schedule(ir* g, sym_tape* t, int nout, const int32_t* out_ir) {
   }
   int o = 0;
   for (uint32_t k = 0; ok && k <= norder; k++) {
-    while (o < nout && out_pos[o] == k) t->st[t->nst++] = (stmt){o++, 0};
-    if (k < norder && temp[order[k]] >= 0) t->st[t->nst++] = (stmt){-1, order[k]};
+    while (o < nout && out_pos[o] == k) t->st[t->nst++] = (stmt){o++, 0, NULL};
+    if (k < norder && temp[order[k]] >= 0)
+      t->st[t->nst++] = (stmt){-1, order[k], g->nd[order[k]].src};
   }
   /* consumers that need a node's sign: function arguments (but fabs, cos), conditions and
    * branches, powers other than squares and cubes, outputs */
@@ -1632,6 +1641,12 @@ static int schedule(ir* g, sym_tape* t, int nout, const int32_t* out_ir) {
 }
 
 sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
+  return sym_tape_build_opts(ctx, nout, outs, NULL);
+}
+
+sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
+                              const sym_tape_opts* opts) {
+  int pairs = !(opts && opts->no_pair_cse);
   sym_tape* t = calloc(1, sizeof *t);
   if (!t) return NULL;
   t->ctx = ctx;
@@ -1646,8 +1661,8 @@ sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
   for (uint32_t i = 0; g.ok && i < g.nid; i++) g.of_id[i] = -1;
   if (g.ok) lower_all(&g, nout, outs, out_ir);
   if (g.ok) alias_bypass(&g, nout, out_ir);
-  if (g.ok && g_pair_cse) pair_cse(&g, nout, out_ir);
-  if (g.ok && g_pair_cse) alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
+  if (g.ok && pairs) pair_cse(&g, nout, out_ir);
+  if (g.ok && pairs) alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
   int ok = g.ok && schedule(&g, t, nout, out_ir);
   free(g.nd);
   free(g.arg);
@@ -1671,23 +1686,117 @@ sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
 sym_opcount sym_tape_count(const sym_tape* t) { return t->count; }
 int sym_tape_ntemps(const sym_tape* t) { return t->ntemps; }
 
-void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets, sym_name_fn name,
-                      void* ud, int indent) {
-  printer p = {b, t, name, ud};
+int sym_tape_nstmts(const sym_tape* t) { return (int)t->nst; }
+
+/* the temporaries a ctree reads, reported through last[] as used by statement s */
+static void ct_temps(const sym_tape* t, uint32_t c, int s, int* last) {
+  const ctnode* d = &t->ct[c];
+  if (d->type == CT_TEMP) {
+    last[d->kid] = s;
+    return;
+  }
+  if (d->type == CT_LIT || d->type == CT_SYM) return;
+  for (uint32_t i = 0; i < d->n; i++) ct_temps(t, t->kid[d->kid + i], s, last);
+}
+
+/* statement defining each temporary */
+static int* temp_starts(const sym_tape* t) {
+  int* start = malloc(((size_t)t->ntemps + 1) * sizeof *start);
+  if (!start) return NULL;
   int k = 0;
-  for (uint32_t s = 0; s < t->nst; s++) {
-    for (int i = 0; i < indent; i++) base_buf_putc(b, ' ');
+  for (uint32_t s = 0; s < t->nst; s++)
+    if (t->st[s].out < 0) start[k++] = (int)s;
+  return start;
+}
+
+int sym_tape_slots(const sym_tape* t, int nranges, const int* bounds, int* slot) {
+  int nt = t->ntemps;
+  int* last = malloc(((size_t)nt + 1) * sizeof *last);
+  int* start = temp_starts(t);
+  int* range_of = malloc(((size_t)t->nst + 1) * sizeof *range_of);
+  int* free_at = malloc(((size_t)nt + 1) * sizeof *free_at); /* slot -> range after which free */
+  int nslots = -1;
+  if (!last || !start || !range_of || !free_at) goto done;
+  for (int k = 0; k < nt; k++) last[k] = -1;
+  for (uint32_t s = 0; s < t->nst; s++) ct_temps(t, t->st[s].root, (int)s, last);
+  for (int r = 0; r < nranges; r++)
+    for (int s = bounds[r]; s < bounds[r + 1]; s++) range_of[s] = r;
+  nslots = 0;
+  /* temporaries in order of definition; a slot is reused once its value's last range is past */
+  for (int k = 0; k < nt; k++) {
+    slot[k] = -1;
+    if (last[k] < 0) continue;
+    int r0 = range_of[start[k]], r1 = range_of[last[k]];
+    if (r1 == r0) continue;
+    int found = -1;
+    for (int q = 0; q < nslots; q++)
+      if (free_at[q] < r0) {
+        found = q;
+        break;
+      }
+    if (found < 0) found = nslots++;
+    slot[k] = found;
+    free_at[found] = r1;
+  }
+done:
+  free(last);
+  free(start);
+  free(range_of);
+  free(free_at);
+  return nslots;
+}
+
+/* statements [s0, s1); with p->tstart, temporaries of earlier statements are read from the
+ * scratch array and those with a slot are stored there too */
+static void print_stmts(const printer* p, const char* const* targets, int indent, int s0, int s1) {
+  const sym_tape* t = p->t;
+  base_buf* b = p->b;
+  int k = 0;
+  for (int s = 0; s < s0; s++) k += t->st[s].out < 0;
+  for (int s = s0; s < s1 && s < (int)t->nst; s++) {
     const stmt* st = &t->st[s];
+    for (int i = 0; i < indent; i++) base_buf_putc(b, ' ');
     if (st->out < 0) {
-      base_buf_printf(b, "const double z%d = ", k++);
+      base_buf_printf(b, "const double z%d = ", k);
     } else if (targets) {
       base_buf_printf(b, "%s = ", targets[st->out]);
     } else {
       base_buf_printf(b, "out[%d] = ", (int)st->out);
     }
-    ct_print(&p, st->root, 0);
-    base_buf_puts(b, ";\n");
+    ct_print(p, st->root, 0);
+    base_buf_putc(b, ';');
+    if (p->note && st->out < 0 && st->src) p->note(p->nud, b, st->src);
+    base_buf_putc(b, '\n');
+    if (st->out < 0 && p->slot && p->slot[k] >= 0) {
+      for (int i = 0; i < indent; i++) base_buf_putc(b, ' ');
+      base_buf_printf(b, "%s[%d] = z%d;\n", p->scratch, p->slot[k], k);
+    }
+    if (st->out < 0) k++;
   }
+}
+
+void sym_tape_print_c_range(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, int s0, int s1,
+                            const int* slot, const char* scratch, sym_note_fn note, void* nud) {
+  int* start = temp_starts(t);
+  if (!start) {
+    b->failed = 1;
+    return;
+  }
+  printer p = {b, t, name, ud, start, slot, scratch, s0, note, nud};
+  print_stmts(&p, targets, indent, s0, s1);
+  free(start);
+}
+
+void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets, sym_name_fn name,
+                      void* ud, int indent) {
+  sym_tape_print_c_notes(b, t, targets, name, ud, indent, NULL, NULL);
+}
+
+void sym_tape_print_c_notes(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, sym_note_fn note, void* nud) {
+  printer p = {b, t, name, ud, NULL, NULL, NULL, 0, note, nud};
+  print_stmts(&p, targets, indent, 0, (int)t->nst);
 }
 
 void sym_tape_eval(const sym_tape* t, const sym_env* env, double* out) {

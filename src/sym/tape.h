@@ -32,6 +32,12 @@ typedef void (*sym_name_fn)(void* ud, base_buf* b, const sym_expr* symbol);
 
 /* builds the tape for outs[0..nout-1]; NULL on out-of-memory */
 sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs);
+/* the same with options (NULL: the defaults of sym_tape_build) */
+typedef struct {
+  int no_pair_cse; /* 1: no pairwise CSE (to measure what it gains) */
+} sym_tape_opts;
+sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
+                              const sym_tape_opts* opts);
 void sym_tape_free(sym_tape* t);
 
 /* operation counts of the whole tape */
@@ -44,6 +50,25 @@ int sym_tape_ntemps(const sym_tape* t);
  * spaces. targets[i] is the C lvalue of output i (e.g. "dx[3]"). Output is deterministic. */
 void sym_tape_print_c(base_buf* b, const sym_tape* t, const char* const* targets, sym_name_fn name,
                       void* ud, int indent);
+
+/* the same, and after each temporary's statement note(nud, b, e) with the DAG node e it computes
+ * (the first one lowered to it: an intermediate's definition, say), which may append a comment */
+typedef void (*sym_note_fn)(void* nud, base_buf* b, const sym_expr* e);
+void sym_tape_print_c_notes(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, sym_note_fn note, void* nud);
+
+/* ---- printing a tape as several functions (bounded pieces for the compiler) ----
+ * Statements are numbered 0..sym_tape_nstmts-1 in tape order. A caller cuts them into ranges
+ * [bounds[i], bounds[i+1]) and prints each range as the body of its own function; a temporary
+ * defined in one range and used in a later one travels through a scratch array (`scratch[k]`),
+ * the others stay locals. sym_tape_slots assigns scratch slots (reused once a value is dead) and
+ * returns the array length needed; slot[temp] is -1 for a temporary that stays in its range. */
+int sym_tape_nstmts(const sym_tape* t);
+int sym_tape_slots(const sym_tape* t, int nranges, const int* bounds, int* slot);
+void sym_tape_print_c_range(base_buf* b, const sym_tape* t, const char* const* targets,
+                            sym_name_fn name, void* ud, int indent, int s0, int s1,
+                            const int* slot, const char* scratch, sym_note_fn note,
+                            void* nud);
 
 /* evaluates the tape numerically (a check that the tape computes what the DAG says) */
 void sym_tape_eval(const sym_tape* t, const sym_env* env, double* out);
