@@ -134,6 +134,7 @@ typedef struct kf_inst {
   SUNLinearSolver ark_ls;
   double ark_h;       /* its last step size, the next step's first one (0: estimate) */
   int ark_stiff;      /* solver auto: the explicit method was found too slow (stiff model) */
+  long stiff_next;    /* solver auto: no stiffness check before this many Runge-Kutta steps */
   int new_inputs;     /* an input was set to a new value since the last fmi2DoStep */
   int cv_stale;       /* the Runge-Kutta solver stepped since CVODE did: CVODE must restart */
   long n_rk_steps;    /* communication steps the Runge-Kutta solver took, for tests */

@@ -215,6 +215,7 @@ void kfrt_set_start_values(kf_inst* m) {
   m->have_step = 0;
   m->new_inputs = 0;
   m->ark_stiff = 0;
+  m->stiff_next = 0;
 }
 
 /* ---- instance life cycle --------------------------------------------------------------- */

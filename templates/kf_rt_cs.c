@@ -361,10 +361,79 @@ static int cv_stop_time(kf_inst* m, double tend) {
  * Jacobian) for stiff ones. Each step lands exactly on its end (stop time); the next starts
  * there, reset (the explicit one with the last step size). */
 
-/* solver auto: an explicit step that needs more internal steps than this is taken as a stiff
- * model (its step bounded by stability, not accuracy); the implicit method takes the steps
- * with new inputs from then on */
+/* solver auto: an explicit step that needs more internal steps than this may be bounded by
+ * stability (a stiff model) rather than accuracy; stiff_check decides which */
 #define KF_ERK_STIFF_STEPS 64
+/* stiff when h |lambda_max| of the mean internal step reaches this: the explicit methods of
+ * orders 2..4 are stable to about 2..2.8 on the negative real axis, and error control on a
+ * stiff mode keeps the mean step near that bound (0.69 measured, tests/runtime/test_rt_cs.c),
+ * while a step bounded by accuracy on a slow model (a tight tolerance) sits far below */
+#define KF_STIFF_H_LAMBDA 0.2
+/* communication steps with new inputs between two stiffness checks that found none */
+#define KF_STIFF_RECHECK 200
+
+/* h |lambda_max| for the step size h at the instance's state and time t: the Jacobian's
+ * largest eigenvalue modulus by power iteration on forward differences of kf_derivatives, in
+ * the states' nominal scaling (D^-1 J D has J's eigenvalues); 24 derivative evaluations, in
+ * the 4 nx of rk_work. Infinite if the model is not finite there. */
+static double h_lambda(kf_inst* m, double t, double h) {
+  const int nx = kf_nx;
+  double *f0 = m->rk_work, *v = f0 + nx, *xp = v + nx, *fp = xp + nx;
+  const double* u = kfrt_inputs(m, t);
+  kf_derivatives(t, m->x, m->p, m->c, u, f0);
+  double s = 0.0;
+  for (int i = 0; i < nx; i++) {
+    v[i] = 1.0 + 0.37 * (double)(i % 7) - 0.21 * (double)(i % 3);
+    s += v[i] * v[i];
+  }
+  for (int i = 0; i < nx; i++) v[i] /= sqrt(s);
+  double lam = 0.0;
+  for (int it = 0; it < 24; it++) {
+    for (int i = 0; i < nx; i++) {
+      const double nom = fabs(kf_x_nominal[i]) > 0.0 ? fabs(kf_x_nominal[i]) : 1.0;
+      xp[i] = m->x[i] + 1e-7 * nom * v[i];
+    }
+    kf_derivatives(t, xp, m->p, m->c, u, fp);
+    s = 0.0;
+    for (int i = 0; i < nx; i++) {
+      const double nom = fabs(kf_x_nominal[i]) > 0.0 ? fabs(kf_x_nominal[i]) : 1.0;
+      v[i] = (fp[i] - f0[i]) / (1e-7 * nom);
+      s += v[i] * v[i];
+    }
+    s = sqrt(s);
+    if (!isfinite(s)) return INFINITY;
+    if (s == 0.0) return 0.0;
+    lam = s;
+    for (int i = 0; i < nx; i++) v[i] /= s;
+  }
+  return h * lam;
+}
+
+/* solver auto, after an explicit step from t0 to tend that took `taken` internal steps: a
+ * stiff model (h |lambda| at the stability bound) sends the steps with new inputs to the
+ * implicit method from now on; one bounded by accuracy stays explicit (and is checked again
+ * KF_STIFF_RECHECK steps later) */
+static void stiff_check(kf_inst* m, long taken, double t0, double tend) {
+  if (m->solver != KF_SOLVER_AUTO || taken <= KF_ERK_STIFF_STEPS || m->ark_stiff ||
+      m->n_rk_steps < m->stiff_next)
+    return;
+  const double hl = h_lambda(m, tend, (tend - t0) / (double)taken);
+  if (hl >= KF_STIFF_H_LAMBDA) {
+    m->ark_stiff = 1;
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL,
+               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
+               "%.17g, bounded by stability (h |lambda| = %.3g): steps with new inputs go to "
+               "the implicit one from now on", taken, t0, tend, hl);
+  } else {
+    m->stiff_next = m->n_rk_steps + KF_STIFF_RECHECK;
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL,
+               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
+               "%.17g, bounded by accuracy (h |lambda| = %.3g, not stiff): it stays explicit",
+               taken, t0, tend, hl);
+  }
+}
 
 /* the order of the explicit method: a low order is cheapest while the tolerance is loose (at
  * rtol 1e-6 the satellite's 1 ms steps are 1e-10 accurate with order 2), a higher one keeps
@@ -589,14 +658,7 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   /* the step size ARKODE would take next: the next communication step's first one */
   double hcur = 0.0;
   if (a->current_step(m->ark, &hcur) == ARK_SUCCESS && hcur > 0.0) m->ark_h = hcur;
-  if (m->solver == KF_SOLVER_AUTO && !implicit && taken > KF_ERK_STIFF_STEPS && !m->ark_stiff) {
-    m->ark_stiff = 1;
-    if (kfrt_log_on(m, KF_LOG_ALL))
-      kfrt_log(m, fmi2OK, KF_LOG_ALL,
-               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
-               "%.17g: steps with new inputs go to the implicit one from now on", taken, t0,
-               tend);
-  }
+  if (!implicit) stiff_check(m, taken, t0, tend);
   m->t = tend;
   m->n_rk_steps++;
   kfrt_touch(m);
@@ -671,14 +733,7 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
   if (!kfrt_all_finite(m->x, nx, NULL))
     return step_failed(m, 0, t, t0, tend, "the states are not finite");
   m->ark_h = h;
-  if (m->solver == KF_SOLVER_AUTO && steps > KF_ERK_STIFF_STEPS && !m->ark_stiff) {
-    m->ark_stiff = 1;
-    if (kfrt_log_on(m, KF_LOG_ALL))
-      kfrt_log(m, fmi2OK, KF_LOG_ALL,
-               "fmi2DoStep: the explicit Runge-Kutta method took %ld steps from t = %.17g to "
-               "%.17g: steps with new inputs go to the implicit one from now on", steps, t0,
-               tend);
-  }
+  stiff_check(m, steps, t0, tend);
   m->t = tend;
   m->n_rk_steps++;
   m->cv_inputs_only = 0;

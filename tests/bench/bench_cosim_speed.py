@@ -160,11 +160,14 @@ class Scene:
 
         sc = self.sc
         c0 = time.process_time()
-        r = fmpy.simulate_fmu(self.dir, model_description=self.md, fmi_type="ModelExchange",
-                              solver=solver, relative_tolerance=rtol, step_size=step,
-                              stop_time=sc["t_end"], output_interval=step or sc["h"],
-                              input=step_table(sc, self.u), output=self.outs,
-                              record_events=False, set_stop_time=False)
+        try:
+            r = fmpy.simulate_fmu(self.dir, model_description=self.md, fmi_type="ModelExchange",
+                                  solver=solver, relative_tolerance=rtol, step_size=step,
+                                  stop_time=sc["t_end"], output_interval=step or sc["h"],
+                                  input=step_table(sc, self.u), output=self.outs,
+                                  record_events=False, set_stop_time=False)
+        except Exception as e:  # fmpy raises on a CVode failure
+            return time.process_time() - c0, None, str(e).split(": ")[-1][:160]
         cpu = time.process_time() - c0
         t = np.arange(self.n + 1) * sc["h"]
         # the last row at each communication time (after its event)
@@ -225,7 +228,11 @@ class Scene:
             s = solver_cls(f, t0, x, t0 + h, rtol=rtol, atol=atol,
                            **({"first_step": first} if first else {}))
             while s.status == "running":
-                msg = s.step()
+                try:
+                    msg = s.step()
+                except Exception as e:  # the FMU's status through fmpy
+                    msg = str(e)[:160]
+                    s.status = "failed"
                 if s.status == "failed":
                     fmu.terminate()
                     fmu.freeInstance()

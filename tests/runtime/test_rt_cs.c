@@ -499,6 +499,70 @@ static void test_status(void) {
   api.FreeInstance(c);
 }
 
+/* x'' + 2 zeta w x' + w^2 x = F from (x0, v0) over tau, overdamped (zeta > 1) */
+static void overdamped(double w, double zeta, double F, double x0, double v0, double tau,
+                       double* x, double* v) {
+  const double xs = F / (w * w), y0 = x0 - xs, d = w * sqrt(zeta * zeta - 1.0);
+  const double r1 = -zeta * w + d, r2 = -zeta * w - d;
+  const double a = (v0 - r2 * y0) / (r1 - r2), b = y0 - a;
+  *x = xs + a * exp(r1 * tau) + b * exp(r2 * tau);
+  *v = r1 * a * exp(r1 * tau) + r2 * b * exp(r2 * tau);
+}
+
+/* solver auto, new input at every step, against the exact zero-order-hold solution: returns
+ * the largest error; the log holds the runtime's stiffness verdicts */
+static double stiff_run(double w, double zeta, double tol, double h, int n) {
+  fmi2Component c = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
+  CHECK(c != NULL);
+  const fmi2ValueReference ivr = KF_IVR_SOLVER, pv[3] = {VR_WPOS, VR_WNEG, VR_ZETA};
+  const fmi2Integer solver = KF_SOLVER_AUTO;
+  const double pval[3] = {w, w, zeta};
+  const fmi2String cats[1] = {"logAll"};
+  CHECK(api.SetInteger(c, &ivr, 1, &solver) == fmi2OK);
+  CHECK(api.SetReal(c, pv, 3, pval) == fmi2OK);
+  CHECK(api.SetupExperiment(c, fmi2True, tol, 0.0, fmi2False, 0.0) == fmi2OK);
+  CHECK(api.EnterInitializationMode(c) == fmi2OK);
+  CHECK(api.ExitInitializationMode(c) == fmi2OK);
+  CHECK(api.SetDebugLogging(c, fmi2True, 1, cats) == fmi2OK);
+  rt_log_clear(&log_);
+  const fmi2ValueReference f = VR_F;
+  double t = 0.0, xe = 1.0, ve = 0.0, err = 0.0;
+  for (int k = 0; k < n; k++, t += h) {
+    /* positive forces and x > 0: no event */
+    const double F = w * w * (2.0 + sin(0.37 * k));
+    CHECK(api.SetReal(c, &f, 1, &F) == fmi2OK);
+    CHECK(api.DoStep(c, t, h, fmi2True) == fmi2OK);
+    if (zeta > 1.0) overdamped(w, zeta, F, xe, ve, h, &xe, &ve);
+    else linear(w, F, xe, ve, h, &xe, &ve);
+    double x, v;
+    get_xv(c, &x, &v);
+    err = fmax(err, fmax(fabs(x - xe), fabs(v - ve) / w));
+  }
+  api.FreeInstance(c);
+  return err;
+}
+
+/* solver auto's stiffness test: many explicit steps in one communication step are stiffness
+ * only when the steps sit at the explicit method's stability bound (h |lambda| ~ 1 and more);
+ * a tight tolerance on a slow model stays explicit */
+static void test_stiffness_detection(void) {
+  /* slow oscillator (|lambda| = 2), 0.5 s steps at rtol 1e-10: hundreds of accurate steps */
+  double e = stiff_run(2.0, 0.0, 1e-10, 0.5, 20);
+  printf("auto, slow model, rtol 1e-10: error %.2e; verdict: %s\n", e,
+         rt_log_has(&log_, "bounded by accuracy") ? "accuracy" : "?");
+  CHECK(rt_log_has(&log_, "bounded by accuracy"));
+  CHECK(!rt_log_has(&log_, "bounded by stability"));
+  CHECK(e < 1e-7);
+  /* a stiff decaying mode (w = 1000, zeta = 50: eigenvalues -1e5 and -10), rtol 1e-6: the
+   * explicit steps are held at h ~ 2e-5 by stability, the implicit method takes over */
+  e = stiff_run(1000.0, 50.0, 1e-6, 0.05, 20);
+  printf("auto, stiff model, rtol 1e-6: error %.2e; verdict: %s\n", e,
+         rt_log_has(&log_, "bounded by stability") ? "stiff" : "?");
+  CHECK(rt_log_has(&log_, "bounded by stability"));
+  CHECK(rt_log_count(&log_, "bounded by stability") == 1);
+  CHECK(e < 1e-4);
+}
+
 int main(void) {
   api = rt_api_linked();
   cb = rt_callbacks(&log_);
@@ -508,6 +572,7 @@ int main(void) {
   test_input_every_step();
   test_input_tolerance();
   test_input_derivatives();
+  test_stiffness_detection();
   if (kf_nz > 0) test_events();
   test_reinit_policy();
   test_nonfinite();
