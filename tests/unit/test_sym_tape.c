@@ -762,8 +762,8 @@ static void split_ranges(void) {
   CHECK(sym_tape_slots(t, 2, bounds, slot) == 2);
   CHECK(slot[0] >= 0 && slot[1] >= 0 && slot[0] != slot[1] && slot[2] == -1);
   base_buf b1 = {0}, b2 = {0};
-  sym_tape_print_c_range(&b1, t, tg, short_name, NULL, 0, 0, 2, slot, "w");
-  sym_tape_print_c_range(&b2, t, tg, short_name, NULL, 0, 2, 4, slot, "w");
+  sym_tape_print_c_range(&b1, t, tg, short_name, NULL, 0, 0, 2, slot, "w", NULL, NULL);
+  sym_tape_print_c_range(&b2, t, tg, short_name, NULL, 0, 2, 4, slot, "w", NULL, NULL);
   char want1[200], want2[200];
   snprintf(want1, sizeof want1,
            "const double z0 = c + a*b;\nw[%d] = z0;\nconst double z1 = a + d*z0;\nw[%d] = z1;\n",
