@@ -325,6 +325,14 @@ static int cmd_eqs(const args* a) {
   char* p1 = malloc(n);
   char* p2 = malloc(n);
   char* p3 = malloc(n);
+  if (!p1 || !p2 || !p3) {
+    free(p1), free(p2), free(p3);
+    base_error(&d, BASE_ERR_MEMORY, (base_loc){dir, 0, 0}, "%s", base_oom_message());
+    base_buf_free(&converted);
+    base_arena_free(&arena);
+    mb_free(s);
+    return fail_model(&d, m);
+  }
   snprintf(p1, n, "%s/model.c", dir);
   snprintf(p2, n, "%s/equations.txt", dir);
   snprintf(p3, n, "%s/model.xml", dir);
@@ -343,7 +351,11 @@ static int cmd_eqs(const args* a) {
                     "%ld function calls, %ld assignments\n",
                     st.derivatives.adds, st.derivatives.muls, st.derivatives.divs,
                     st.derivatives.funs, st.derivatives.assigns);
-    rc = write_atomic(p1, code.data, code.len, &d) || write_atomic(p2, listing.data, listing.len, &d);
+    if (listing.failed || converted.failed)
+      rc = base_error(&d, BASE_ERR_MEMORY, (base_loc){a->model_path, 0, 0},
+                      "writing the listing of the equations: %s", base_oom_message()) != BASE_OK;
+    if (!rc)
+      rc = write_atomic(p1, code.data, code.len, &d) || write_atomic(p2, listing.data, listing.len, &d);
     if (!rc && converted.len) rc = write_atomic(p3, converted.data, converted.len, &d);
     if (rc) {
       unlink(p1);
