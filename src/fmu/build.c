@@ -241,6 +241,9 @@ static int run(base_buf* output, const char* dir, char* const* argv, const fmu_i
       fprintf(stderr, "cannot enter %s: %s\n", dir, strerror(errno));
       _exit(127);
     }
+    /* the compiler's own temporary files go into dir/cc-tmp, which the build empties and
+     * removes whatever happens (a compiler killed by a stop signal cannot remove them) */
+    setenv("TMPDIR", "cc-tmp", 1);
     execvp(argv[0], argv);
     fprintf(stderr, "cannot run %s: %s\n", argv[0], strerror(errno));
     _exit(127);
@@ -339,6 +342,19 @@ static void made_remove_all(made_list* m) {
   }
   free(m->paths);
   memset(m, 0, sizeof *m);
+}
+
+/* removes the files a directory holds (one level: the compiler's temporaries) */
+static void empty_dir(const char* path) {
+  DIR* d = opendir(path);
+  if (!d) return;
+  for (struct dirent* e; (e = readdir(d)) != NULL;) {
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+    char* f = str_printf("%s/%s", path, e->d_name);
+    if (f) unlink(f);
+    free(f);
+  }
+  closedir(d);
 }
 
 static base_code make_dir(made_list* m, base_diags* diags, const char* path) {
@@ -567,8 +583,16 @@ static base_code build(const char* out_path, base_diags* diags, const fmu_input*
     goto done_paths;
   }
   made_add(&made, str_printf("%s", so)); /* removed even if the compiler leaves half of it */
+  char* cc_tmp = str_printf("%s/cc-tmp", tmpdir);
+  if (!cc_tmp || make_dir(&made, diags, cc_tmp) != BASE_OK) {
+    free(cc_tmp);
+    rc = BASE_ERR_IO;
+    goto done_paths;
+  }
   double t_cc = base_now_ms();
   int status = stop_signal ? -2 : run(&cc_out, tmpdir, args, in);
+  empty_dir(cc_tmp);
+  free(cc_tmp);
   if (status == -2) {
     rc = base_error(diags, BASE_ERR_IO, nowhere, "%s: build interrupted by signal %d", out_path,
                     (int)stop_signal);
