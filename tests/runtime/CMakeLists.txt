@@ -87,6 +87,7 @@ target_compile_definitions(test_rt_cs_noevents PRIVATE RT_LINKED KF_OSC_NO_EVENT
 target_include_directories(test_rt_cs_noevents PRIVATE ${rt_dir} ${KANEFMU_SOURCE_DIR}/tests/unit)
 target_link_libraries(test_rt_cs_noevents PRIVATE kf_runtime_static_past Threads::Threads)
 add_test(NAME test_rt_cs_noevents COMMAND test_rt_cs_noevents)
+set_tests_properties(test_rt_cs_noevents PROPERTIES TIMEOUT 300)
 kf_rt_test(me pendulum)
 kf_rt_test(api pendulum)
 kf_rt_test(state pendulum PAST)

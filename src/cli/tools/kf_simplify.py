@@ -53,7 +53,8 @@ def pruned_variant_text(text, keep, new_name):
 def locked_variant_text(text, dof, new_name):
     """the model file with joint coordinate `dof` locked at 0: its <translation> or one-angle
     <rotation> removed (the body is then fixed to its parent), q_<dof> and u_<dof> replaced by 0
-    in every expression, its <initial> elements dropped and its name taken out of <small>.
+    in every expression, its <initial> and <nominal> elements dropped and its name taken out of
+    <small>.
     Returns (text, None) or (None, why not)."""
     trans = element("translation", r'\bdof\s*=\s*"%s"' % re.escape(dof))
     rot = element("rotation", r'\bdofs\s*=\s*"\s*%s\s*"' % re.escape(dof))
@@ -63,6 +64,10 @@ def locked_variant_text(text, dof, new_name):
                                    text) else "no <translation> or one-angle <rotation> declares it")
     text = rot.sub("", trans.sub("", text))
     text = element("initial", r'\bname\s*=\s*"[qu]_%s"' % re.escape(dof)).sub("", text)
+    # its state nominals (a model attribute of the states) go with it
+    # (several may share a line: the match stays inside one element)
+    text = re.sub(r'[ \t]*<nominal\b[^>]*\bname\s*=\s*"[qu]_%s"[^>]*/>' % re.escape(dof), "",
+                  text)
 
     def small_names(m):
         names = [n for n in m.group(2).split() if n not in (f"q_{dof}", f"u_{dof}")]
