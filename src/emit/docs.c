@@ -58,10 +58,13 @@ static void header_row(base_buf* out, const char* const* names) {
   base_buf_puts(out, "</tr>\n");
 }
 
-/* the nominal the importer reads: modelDescription.xml writes no nominal attribute, so every
- * Real has FMI's default of 1 (which is also the runtime's kf_x_nominal); Integers have none */
-static const char* nominal_of(const emit_var* v) {
-  return v->type == EMIT_REAL ? "1" : "";
+/* the nominal the importer reads: the state nominals modelDescription.xml writes (the same
+ * value as the runtime's kf_x_nominal), else FMI's default of 1 for a Real; Integers have none */
+static void nominal_cell(base_buf* out, const emit_var* v) {
+  if (v->type == EMIT_REAL && v->has_nominal)
+    cell_double(out, 1, v->nominal, 0);
+  else
+    cell(out, v->type == EMIT_REAL ? "1" : "");
 }
 
 static void variables(base_buf* out, const emit_vartable* t) {
@@ -77,7 +80,7 @@ static void variables(base_buf* out, const emit_vartable* t) {
     cell(out, emit_variability_name(v->variability));
     cell(out, v->type == EMIT_INTEGER ? "Integer" : "Real");
     cell(out, v->unit ? v->unit : "");
-    cell(out, nominal_of(v));
+    nominal_cell(out, v);
     cell_double(out, v->has_start, v->start, v->type == EMIT_INTEGER);
     cell(out, v->description ? v->description : "");
     base_buf_puts(out, "</tr>\n");
