@@ -58,21 +58,13 @@ static void header_row(base_buf* out, const char* const* names) {
   base_buf_puts(out, "</tr>\n");
 }
 
-/* the nominal the importer reads: the state's own where modelDescription.xml writes one (the
- * runtime's kf_x_nominal holds the same), else FMI's default of 1 for a Real; Integers have none */
+/* the nominal the importer reads: the state nominals modelDescription.xml writes (the same
+ * value as the runtime's kf_x_nominal), else FMI's default of 1 for a Real; Integers have none */
 static void nominal_cell(base_buf* out, const emit_var* v) {
-  if (v->type != EMIT_REAL) {
-    cell(out, "");
-    return;
-  }
-  base_buf b = {0};
-  if (v->has_nominal)
-    base_buf_double(&b, v->nominal);
+  if (v->type == EMIT_REAL && v->has_nominal)
+    cell_double(out, 1, v->nominal, 0);
   else
-    base_buf_puts(&b, "1");
-  cell(out, b.data ? b.data : "");
-  if (b.failed) out->failed = 1;
-  base_buf_free(&b);
+    cell(out, v->type == EMIT_REAL ? "1" : "");
 }
 
 static void variables(base_buf* out, const emit_vartable* t) {
