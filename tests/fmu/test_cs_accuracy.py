@@ -27,6 +27,8 @@ def profile(name, k, n, rng):
     """the shape of the torques at step k of n"""
     if name == "sine":
         return math.sin(2 * math.pi * k / n)
+    if name == "held":
+        return 1.0
     s = 1.0 if k < n // 2 else -1.0
     if name == "dither":
         s += 0.2 * (rng.random() - 0.5)
@@ -186,3 +188,34 @@ def test_default_tolerance_is_the_models(sat):
     none, at8, at6 = run(None), run(1e-8), run(1e-6)
     assert none == at8
     assert none != at6
+
+
+def worst_relative(md, d, name, rtol, refs):
+    """the largest error over the run of any state, relative to that state's amplitude"""
+    n = int(round(T_SWEEP / H))
+    u = inputs_per_step(name, n)
+    if name not in refs:
+        refs[name] = rk4_zoh(md, d, u, sub=4)
+    ref = refs[name]
+    y = cs_run(md, d, u, rtol)
+    return float((np.abs(y - ref).max(axis=0) / np.abs(ref).max(axis=0)).max())
+
+
+T_SWEEP = 2.0
+
+
+def test_error_follows_the_tolerance_with_new_inputs_at_every_step(sat):
+    """inputs new at every 1 ms step (sine, dither): the worst state error falls with rtol over
+    1e-4, 1e-6, 1e-8 and stays within 10x of the error with the inputs held still ('held': the
+    torques constant over the whole run) at the same rtol (the issue's acceptance test; a CVODE
+    restarted at every step was first order: the same error at every rtol)"""
+    md, d = sat
+    refs = {}
+    rtols = (1e-4, 1e-6, 1e-8)
+    held = [worst_relative(md, d, "held", r, refs) for r in rtols]
+    for name in ("sine", "dither"):
+        e = [worst_relative(md, d, name, r, refs) for r in rtols]
+        print(name, ["%.2e" % x for x in e], "held", ["%.2e" % x for x in held])
+        assert e[0] > e[1] > e[2], (name, e)
+        for r, en, eh in zip(rtols, e, held):
+            assert en <= 10 * eh, f"{name} at rtol {r:g}: {en:.2e} > 10x held {eh:.2e}"
