@@ -1,11 +1,13 @@
-/* model internals shared by lexer.c, parse.c, read.c, check.c, eval.c and schema.c; not part of
- * the model.h contract (tests include it to reach the pieces one by one). */
+/* model internals shared by lexer.c, parse.c, read.c, xmlpos.c, validate.c, check.c, eval.c and
+ * schema.c; not part of the model.h contract (tests include it to reach the pieces one by one). */
 #ifndef KF_MODEL_INTERNAL_H
 #define KF_MODEL_INTERNAL_H
 
 #include <stddef.h>
 
 #include "model/model.h"
+
+#include <libxml/tree.h>
 
 /* ---- source text: byte offsets into the raw file become line:col ---- */
 typedef struct {
@@ -37,7 +39,7 @@ typedef struct {
 base_loc mdl_span_loc(const mdl_span* sp, int i);  /* for the model's ASTs */
 base_loc mdl_span_dloc(const mdl_span* sp, int i); /* for diagnostics */
 
-/* ---- positions of XML start tags in the raw text (read.c; urdf.c uses them too) ---- */
+/* ---- positions of XML start tags in the raw text (xmlpos.c; urdf.c uses them too) ---- */
 /* where an element's start tag is: '<' and one past '>' (read.c keeps one in each element's
  * _private before anything else reads the document) */
 typedef struct {
@@ -228,5 +230,42 @@ int mdl_check_finite(mdl_reader* rd, mdl_ast* const* e, int n, const char* what,
                      const char* const* parts);
 /* the body whose axes are parallel to b's: climbs while joints have no rotation (-1 = N) */
 int mdl_frame_root(const mdl_model* m, int b);
+
+/* ---- the XML reader: read.c builds the model from the XML tree, xmlpos.c finds places in
+ * the raw text (start tags, attributes, line:col), validate.c reports libxml2 parse and schema
+ * errors there ---- */
+typedef struct {
+  mdl_reader r;
+  xmlDoc* doc;
+  int xml_failed;
+  xmlNode **param_el, **body_el, **point_el, **load_el, **output_el;
+  xmlNode *gravity_el, *experiment_el, *root;
+  xmlNode** small_el;
+  xmlNode** initial_el;
+  xmlNode** nominal_el;
+  int nnominal_el;
+  int nsmall_el, ninitial_el, nuser_points;
+  const xmlNode* last_node; /* schema errors: one per element and attribute */
+  char last_attr[128];
+} mdl_xreader;
+
+static inline base_arena* mdl_xr_arena(mdl_xreader* rd) { return &rd->r.m->arena; }
+
+static inline int mdl_is_ws(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+
+/* xmlpos.c */
+void mdl_xml_index(mdl_xreader* rd, xmlNode* node, size_t* cursor);
+base_loc mdl_el_loc(mdl_xreader* rd, const xmlNode* el);
+int mdl_get_attr(mdl_xreader* rd, xmlNode* el, const char* name, mdl_span* sp);
+/* where an attribute's value starts (its first non-blank), or the element when absent */
+base_loc mdl_attr_loc(mdl_xreader* rd, xmlNode* el, const char* name);
+/* where an attribute's name is (for "no such attribute") */
+base_loc mdl_attr_name_loc(mdl_xreader* rd, xmlNode* el, const char* name);
+
+/* validate.c */
+/* libxml2 reports where it noticed the problem, usually just past it: for the two commonest
+ * mistakes, step back to the token itself and say what to do */
+void mdl_on_xml_error(void* ud, xmlErrorPtr err);
+int mdl_validate(mdl_xreader* rd);
 
 #endif

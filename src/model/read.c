@@ -19,288 +19,27 @@ typedef struct {
   size_t start, end;
 } elpos;
 
-typedef struct {
-  mdl_reader r;
-  xmlDoc* doc;
-  int xml_failed;
-  xmlNode **param_el, **body_el, **point_el, **load_el, **output_el;
-  xmlNode *gravity_el, *experiment_el, *root;
-  xmlNode** small_el;
-  xmlNode** initial_el;
-  xmlNode** nominal_el;
-  int nnominal_el;
-  int nsmall_el, ninitial_el, nuser_points;
-  const xmlNode* last_node; /* schema errors: one per element and attribute */
-  char last_attr[128];
-} reader;
 
-static base_arena* arena(reader* rd) { return &rd->r.m->arena; }
 
-static int is_ws(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
-
-/* ---- positions of start tags in the raw text ---- */
-static size_t skip_past(const char* t, size_t n, size_t i, const char* marker) {
-  size_t k = strlen(marker);
-  for (; i + k <= n; i++)
-    if (memcmp(t + i, marker, k) == 0) return i + k;
-  return n;
-}
-
-/* finds the next start tag from *cursor; it must be `qname` (start tags come in document order) */
-int mdl_xml_find_start_tag(const char* t, size_t n, size_t* cursor, const char* qname, mdl_elpos* out) {
-  size_t i = *cursor;
-  while (i < n) {
-    if (t[i] != '<') {
-      i++;
-      continue;
-    }
-    if (i + 4 <= n && memcmp(t + i, "<!--", 4) == 0) {
-      i = skip_past(t, n, i + 4, "-->");
-    } else if (i + 9 <= n && memcmp(t + i, "<![CDATA[", 9) == 0) {
-      i = skip_past(t, n, i + 9, "]]>");
-    } else if (i + 2 <= n && t[i + 1] == '?') {
-      i = skip_past(t, n, i + 2, "?>");
-    } else if (i + 2 <= n && t[i + 1] == '!') {
-      /* DOCTYPE, maybe with an internal subset in [] */
-      int depth = 0;
-      for (i += 2; i < n; i++) {
-        if (t[i] == '[') depth++;
-        if (t[i] == ']') depth--;
-        if (t[i] == '>' && depth <= 0) break;
-      }
-      i++;
-    } else if (i + 2 <= n && t[i + 1] == '/') {
-      i = skip_past(t, n, i + 2, ">");
-    } else {
-      size_t k = strlen(qname);
-      if (i + 1 + k > n || memcmp(t + i + 1, qname, k) != 0 ||
-          !(i + 1 + k == n || is_ws(t[i + 1 + k]) || t[i + 1 + k] == '>' || t[i + 1 + k] == '/'))
-        return 0;
-      char q = 0;
-      size_t j = i + 1;
-      for (; j < n; j++) {
-        if (q) {
-          if (t[j] == q) q = 0;
-        } else if (t[j] == '"' || t[j] == '\'') {
-          q = t[j];
-        } else if (t[j] == '>') {
-          break;
-        }
-      }
-      out->start = i;
-      out->end = j < n ? j + 1 : n;
-      *cursor = out->end;
-      return 1;
-    }
-  }
-  return 0;
-}
-
-static void index_elements(reader* rd, xmlNode* node, size_t* cursor) {
-  for (xmlNode* c = node; c; c = c->next) {
-    if (c->type != XML_ELEMENT_NODE) continue;
-    char qname[256];
-    if (c->ns && c->ns->prefix)
-      snprintf(qname, sizeof qname, "%s:%s", (const char*)c->ns->prefix, (const char*)c->name);
-    else
-      snprintf(qname, sizeof qname, "%s", (const char*)c->name);
-    mdl_elpos p;
-    c->_private = NULL;
-    if (mdl_xml_find_start_tag(rd->r.text.text, rd->r.text.len, cursor, qname, &p)) {
-      mdl_elpos* q = base_arena_alloc(arena(rd), sizeof *q);
-      if (q) *q = p;
-      c->_private = q;
-    }
-    index_elements(rd, c->children, cursor);
-  }
-}
-
-/* the value of attribute `name` in a start tag: [*vs, *ve) */
-int mdl_xml_find_attr(const char* t, const mdl_elpos* p, const char* name, size_t* vs, size_t* ve,
-                     size_t* name_start) {
-  size_t i = p->start + 1, end = p->end, k = strlen(name);
-  while (i < end && !is_ws(t[i]) && t[i] != '>' && t[i] != '/') i++;
-  for (;;) {
-    while (i < end && is_ws(t[i])) i++;
-    if (i >= end || t[i] == '>' || t[i] == '/') return 0;
-    size_t ns = i;
-    while (i < end && !is_ws(t[i]) && t[i] != '=' && t[i] != '>' && t[i] != '/') i++;
-    size_t ne = i;
-    while (i < end && is_ws(t[i])) i++;
-    if (i >= end || t[i] != '=') return 0;
-    i++;
-    while (i < end && is_ws(t[i])) i++;
-    if (i >= end || (t[i] != '"' && t[i] != '\'')) return 0;
-    char q = t[i++];
-    size_t s = i;
-    while (i < end && t[i] != q) i++;
-    if (i >= end) return 0;
-    if (ne - ns == k && memcmp(t + ns, name, k) == 0) {
-      if (name_start) *name_start = ns;
-      *vs = s;
-      *ve = i;
-      return 1;
-    }
-    i++;
-  }
-}
-
-static int put_utf8(char* s, unsigned long cp) {
-  if (cp < 0x80) {
-    s[0] = (char)cp;
-    return 1;
-  }
-  if (cp < 0x800) {
-    s[0] = (char)(0xC0 | (cp >> 6));
-    s[1] = (char)(0x80 | (cp & 0x3F));
-    return 2;
-  }
-  if (cp < 0x10000) {
-    s[0] = (char)(0xE0 | (cp >> 12));
-    s[1] = (char)(0x80 | ((cp >> 6) & 0x3F));
-    s[2] = (char)(0x80 | (cp & 0x3F));
-    return 3;
-  }
-  s[0] = (char)(0xF0 | (cp >> 18));
-  s[1] = (char)(0x80 | ((cp >> 12) & 0x3F));
-  s[2] = (char)(0x80 | ((cp >> 6) & 0x3F));
-  s[3] = (char)(0x80 | (cp & 0x3F));
-  return 4;
-}
-
-/* decodes a raw attribute value as XML does (references, whitespace normalisation), keeping for
- * every decoded byte the file offset it came from */
-static int decode_attr(reader* rd, size_t vs, size_t ve, mdl_span* sp) {
-  const char* t = rd->r.text.text;
-  size_t cap = ve - vs + 4;
-  char* s = base_arena_alloc(arena(rd), cap + 1);
-  size_t* raw = base_arena_alloc(arena(rd), (cap + 1) * sizeof *raw);
-  if (!s || !raw) return -1;
-  size_t k = 0;
-  for (size_t i = vs; i < ve;) {
-    char c = t[i];
-    if (c == '&') {
-      size_t j = i + 1;
-      while (j < ve && j < i + 12 && t[j] != ';') j++;
-      if (j >= ve || t[j] != ';') return -1;
-      const char* e = t + i + 1;
-      size_t en = j - i - 1;
-      char buf[4];
-      int nb = 0;
-      if (en == 2 && memcmp(e, "lt", 2) == 0)
-        buf[nb++] = '<';
-      else if (en == 2 && memcmp(e, "gt", 2) == 0)
-        buf[nb++] = '>';
-      else if (en == 3 && memcmp(e, "amp", 3) == 0)
-        buf[nb++] = '&';
-      else if (en == 4 && memcmp(e, "quot", 4) == 0)
-        buf[nb++] = '"';
-      else if (en == 4 && memcmp(e, "apos", 4) == 0)
-        buf[nb++] = '\'';
-      else if (en >= 2 && e[0] == '#') {
-        char num[12];
-        memcpy(num, e + 1, en - 1);
-        num[en - 1] = 0;
-        char* endp;
-        unsigned long cp = num[0] == 'x' ? strtoul(num + 1, &endp, 16) : strtoul(num, &endp, 10);
-        if (*endp || cp == 0 || cp > 0x10FFFF) return -1;
-        nb = put_utf8(buf, cp);
-      } else {
-        return -1; /* a DTD entity: fall back to libxml2's value */
-      }
-      if (k + (size_t)nb > cap) return -1;
-      for (int b = 0; b < nb; b++) {
-        raw[k] = i;
-        s[k++] = buf[b];
-      }
-      i = j + 1;
-      continue;
-    }
-    if (k + 1 > cap) return -1;
-    raw[k] = i;
-    if (c == '\r' && i + 1 < ve && t[i + 1] == '\n') i++;
-    s[k++] = (c == '\t' || c == '\n' || c == '\r') ? ' ' : c;
-    i++;
-  }
-  raw[k] = ve;
-  s[k] = 0;
-  sp->s = s;
-  sp->n = (int)k;
-  sp->raw = raw;
-  return 0;
-}
-
-static size_t el_offset(reader* rd, const xmlNode* el) {
-  const mdl_elpos* p = el->_private;
-  if (p) return p->start;
-  long line = xmlGetLineNo(el);
-  if (line > 0 && line <= rd->r.text.nlines) return rd->r.text.line_start[line - 1];
-  return 0;
-}
-
-static base_loc el_loc(reader* rd, const xmlNode* el) {
-  return mdl_text_loc(&rd->r.text, el_offset(rd, el), 0);
-}
-
-static int get_attr(reader* rd, xmlNode* el, const char* name, mdl_span* sp) {
-  xmlChar* v = xmlGetProp(el, BAD_CAST name);
-  if (!v) return 0;
-  memset(sp, 0, sizeof *sp);
-  sp->text = &rd->r.text;
-  const mdl_elpos* p = el->_private;
-  size_t vs, ve;
-  if (!(p && mdl_xml_find_attr(rd->r.text.text, p, name, &vs, &ve, NULL) &&
-        decode_attr(rd, vs, ve, sp) == 0 && strcmp(sp->s, (const char*)v) == 0)) {
-    /* the raw text does not show the value (entities): every byte at the element start */
-    sp->s = base_arena_strdup(arena(rd), (const char*)v);
-    sp->n = sp->s ? (int)strlen(sp->s) : 0;
-    size_t* raw = base_arena_alloc(arena(rd), ((size_t)sp->n + 1) * sizeof *raw);
-    if (raw)
-      for (int i = 0; i <= sp->n; i++) raw[i] = el_offset(rd, el);
-    sp->raw = raw;
-  }
-  xmlFree(v);
-  if (!sp->s || !sp->raw) return 0;
-  return 1;
-}
-
-/* where an attribute's value starts (its first non-blank), or the element when absent */
-static base_loc attr_loc(reader* rd, xmlNode* el, const char* name) {
-  mdl_span sp;
-  if (!get_attr(rd, el, name, &sp)) return el_loc(rd, el);
-  int i = 0;
-  while (i < sp.n && is_ws(sp.s[i])) i++;
-  return mdl_span_loc(&sp, i < sp.n ? i : 0);
-}
-
-/* where an attribute's name is (for "no such attribute") */
-static base_loc attr_name_loc(reader* rd, xmlNode* el, const char* name) {
-  const mdl_elpos* p = el->_private;
-  size_t vs, ve, ns;
-  if (p && mdl_xml_find_attr(rd->r.text.text, p, name, &vs, &ve, &ns))
-    return mdl_text_loc(&rd->r.text, ns, 0);
-  return el_loc(rd, el);
-}
-
-static const char* attr_str(reader* rd, xmlNode* el, const char* name, const char* def) {
+static const char* attr_str(mdl_xreader* rd, xmlNode* el, const char* name, const char* def) {
   xmlChar* v = xmlGetProp(el, BAD_CAST name);
   if (!v) return def;
-  const char* s = base_arena_strdup(arena(rd), (const char*)v);
+  const char* s = base_arena_strdup(mdl_xr_arena(rd), (const char*)v);
   xmlFree(v);
   return s ? s : def;
 }
 
-static int attr_double(reader* rd, xmlNode* el, const char* name, double* out) {
+static int attr_double(mdl_xreader* rd, xmlNode* el, const char* name, double* out) {
   xmlChar* v = xmlGetProp(el, BAD_CAST name);
   if (!v) return 0;
   char* end;
   double x = strtod((const char*)v, &end);
-  while (is_ws(*end)) end++;
+  while (mdl_is_ws(*end)) end++;
   int ok = *end == 0 && end != (char*)v;
   xmlFree(v);
   if (!ok || !isfinite(x)) {
-    mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, name), "%s of <%s> must be a finite number",
-            name, (const char*)el->name);
+    mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, name),
+            "%s of <%s> must be a finite number", name, (const char*)el->name);
     return -1;
   }
   *out = x;
@@ -311,10 +50,10 @@ static int attr_double(reader* rd, xmlNode* el, const char* name, double* out) {
 static int split_words(const mdl_span* sp, int* start, int* len, int max) {
   int n = 0;
   for (int i = 0; i < sp->n;) {
-    while (i < sp->n && is_ws(sp->s[i])) i++;
+    while (i < sp->n && mdl_is_ws(sp->s[i])) i++;
     if (i >= sp->n) break;
     int s = i;
-    while (i < sp->n && !is_ws(sp->s[i])) i++;
+    while (i < sp->n && !mdl_is_ws(sp->s[i])) i++;
     if (n < max) {
       start[n] = s;
       len[n] = i - s;
@@ -324,257 +63,17 @@ static int split_words(const mdl_span* sp, int* start, int* len, int max) {
   return n;
 }
 
-static char* word_dup(reader* rd, const mdl_span* sp, int s, int n) {
-  char* w = base_arena_alloc(arena(rd), (size_t)n + 1);
+static char* word_dup(mdl_xreader* rd, const mdl_span* sp, int s, int n) {
+  char* w = base_arena_alloc(mdl_xr_arena(rd), (size_t)n + 1);
   if (w) memcpy(w, sp->s + s, (size_t)n);
   return w;
 }
 
-static char* str_printf(reader* rd, const char* fmt, const char* a) {
+static char* str_printf(mdl_xreader* rd, const char* fmt, const char* a) {
   size_t n = strlen(fmt) + strlen(a) + 1;
-  char* s = base_arena_alloc(arena(rd), n);
+  char* s = base_arena_alloc(mdl_xr_arena(rd), n);
   if (s) snprintf(s, n, fmt, a);
   return s;
-}
-
-/* ---- libxml2 errors ---- */
-static void strip_newline(char* s) {
-  size_t n = strlen(s);
-  while (n && (s[n - 1] == '\n' || s[n - 1] == ' ')) s[--n] = 0;
-}
-
-/* libxml2 reports where it noticed the problem, usually just past it: for the two commonest
- * mistakes, step back to the token itself and say what to do */
-static void on_xml_error(void* ud, xmlErrorPtr err) {
-  reader* rd = ud;
-  if (!err || err->level == XML_ERR_WARNING || rd->xml_failed) return;
-  rd->xml_failed = 1;
-  char msg[400];
-  snprintf(msg, sizeof msg, "%s", err->message ? err->message : "malformed XML");
-  strip_newline(msg);
-  const mdl_text* t = &rd->r.text;
-  /* a place is always given: the start of the file when libxml2 has none */
-  base_loc l = {t->diag_path, err->line >= 1 ? err->line : 1, err->line >= 1 ? err->int2 : 1};
-  if (err->line >= 1 && err->line <= t->nlines && err->int2 >= 1) {
-    size_t ls = t->line_start[err->line - 1], off = ls + (size_t)err->int2 - 1;
-    if (off > t->len) off = t->len;
-    char a[128], b[128];
-    int la = 0;
-    if (err->code == XML_ERR_TAG_NAME_MISMATCH &&
-        sscanf(msg, "Opening and ending tag mismatch: %127s line %d and %127s", a, &la, b) == 3) {
-      size_t i = off;
-      while (i > ls && !(t->text[i] == '<' && i + 1 < t->len && t->text[i + 1] == '/')) i--;
-      if (t->text[i] == '<') l = mdl_text_loc(t, i, 1);
-      snprintf(msg, sizeof msg, "</%s> does not close <%s> (opened at line %d)", b, a, la);
-    } else if (err->code == XML_ERR_NAME_REQUIRED && strstr(msg, "EntityRef")) {
-      size_t i = off < t->len ? off : t->len - 1;
-      while (i > ls && t->text[i] != '&') i--;
-      if (t->text[i] == '&') l = mdl_text_loc(t, i, 1);
-      snprintf(msg, sizeof msg, "a bare '&': write '&' as &amp; and '<' as &lt;");
-    } else if (err->code == XML_ERR_ATTRIBUTE_REDEFINED && err->str1) {
-      /* libxml2 stops at the end of the tag: point at the second `name=` instead */
-      const char* nm = (const char*)err->str1;
-      size_t k = strlen(nm), first = 0, at = 0, i = off < t->len ? off : t->len;
-      while (i > ls && t->text[i] != '<') i--;
-      for (size_t j = i; j + k < off && j + k < t->len; j++)
-        if (memcmp(t->text + j, nm, k) == 0 && (t->text[j + k] == '=' || t->text[j + k] == ' ') &&
-            j > 0 && (t->text[j - 1] == ' ' || t->text[j - 1] == '\n' || t->text[j - 1] == '\t')) {
-          if (!first) first = j + 1;
-          else at = j;
-        }
-      if (at) l = mdl_text_loc(t, at, 1);
-      snprintf(msg, sizeof msg, "attribute '%s' is given twice", nm);
-    } else if (err->code == XML_ERR_ENTITY_LOOP) {
-      size_t i = off < t->len ? off : t->len - 1;
-      while (i > ls && t->text[i] != '&') i--;
-      if (t->text[i] == '&') l = mdl_text_loc(t, i, 1);
-      snprintf(msg, sizeof msg,
-               "an entity that expands without bound (entities are not supported: write out "
-               "the text)");
-    } else if (err->code == XML_ERR_LT_IN_ATTRIBUTE) {
-      snprintf(msg, sizeof msg, "'<' in an attribute value: write it as &lt;");
-    }
-  }
-  mdl_err(&rd->r, BASE_ERR_INPUT, l, "XML: %s", msg);
-}
-
-/* copies the text between the quote after `key` and the next quote: Element 'body' -> body */
-static const char* quoted_after(const char* s, const char* key, char* out, size_t n) {
-  const char* p = strstr(s, key);
-  if (!p) return NULL;
-  p += strlen(key);
-  const char* q = strchr(p, '\'');
-  if (!q) return NULL;
-  size_t k = (size_t)(q - p);
-  if (k >= n) k = n - 1;
-  memcpy(out, p, k);
-  out[k] = 0;
-  return q + 1;
-}
-
-/* turns libxml2's schema messages into short ones naming the element and attribute */
-static void rewrite_schema_msg(char* out, size_t n, const char* el, const char* attr,
-                               const char* rest, const xmlNode* node) {
-  char a[200], b[200];
-  if (strstr(rest, "This element is not expected")) {
-    const char* exp = strstr(rest, "Expected is");
-    const char* parent = node && node->parent && node->parent->type == XML_ELEMENT_NODE
-                             ? (const char*)node->parent->name
-                             : "the document";
-    if (exp) {
-      const char* l = strchr(exp, '(');
-      const char* r = l ? strrchr(l, ')') : NULL;
-      if (l && r && r > l + 1) {
-        size_t k = (size_t)(r - l - 1);
-        if (k >= sizeof a) k = sizeof a - 1;
-        memcpy(a, l + 1, k);
-        a[k] = 0;
-        char* s = a;
-        while (*s == ' ') s++;
-        strip_newline(s);
-        snprintf(out, n, "<%s> is not allowed in <%s>; expected one of: %s", el, parent, s);
-        return;
-      }
-    }
-    snprintf(out, n, "<%s> is not allowed in <%s>", el, parent);
-    return;
-  }
-  if (strstr(rest, "is required but missing") && quoted_after(rest, "attribute '", a, sizeof a)) {
-    snprintf(out, n, "<%s> needs the attribute '%s'", el, a);
-    return;
-  }
-  if (strstr(rest, "is not allowed") && attr) {
-    snprintf(out, n, "<%s> has no attribute '%s'", el, attr);
-    return;
-  }
-  if (strstr(rest, "No matching global declaration")) {
-    snprintf(out, n, "the root element must be <model>, not <%s>", el);
-    return;
-  }
-  if (strstr(rest, "Character content") || strstr(rest, "content type is empty")) {
-    snprintf(out, n, "<%s> must not contain text or elements", el);
-    return;
-  }
-  if (attr && quoted_after(rest, "'", a, sizeof a) &&
-      (strstr(rest, "atomic type") || strstr(rest, "pattern"))) {
-    /* the value is the first quoted text after the facet or at the start */
-    const char* v = strstr(rest, "The value '");
-    if (v) quoted_after(v, "The value '", a, sizeof a);
-    if (strstr(rest, "xs:double"))
-      snprintf(out, n, "%s of <%s>: '%s' is not a number", attr, el, a);
-    else if (strstr(rest, "xs:integer"))
-      snprintf(out, n, "%s of <%s>: '%s' is not an integer", attr, el, a);
-    else if (strstr(rest, "pattern") && strstr(rest, "\\."))
-      snprintf(out, n, "%s of <%s>: '%s' is not a name (like P, B.origin or B.cm)", attr, el, a);
-    else
-      snprintf(out, n,
-               "%s of <%s>: '%s' is not a name (letters, digits and '_', not starting with a "
-               "digit)",
-               attr, el, a);
-    return;
-  }
-  snprintf(b, sizeof b, "%s", rest);
-  strip_newline(b);
-  if (attr)
-    snprintf(out, n, "%s of <%s>: %s", attr, el, b);
-  else
-    snprintf(out, n, "<%s>: %s", el, b);
-}
-
-/* the first child of el that is text other than blanks, NULL if none */
-static const xmlNode* text_child(const xmlNode* el) {
-  if (!el || el->type != XML_ELEMENT_NODE) return NULL;
-  for (const xmlNode* c = el->children; c; c = c->next) {
-    if (c->type != XML_TEXT_NODE || !c->content) continue;
-    const char* s = (const char*)c->content;
-    if (s[strspn(s, " \t\r\n")]) return c;
-  }
-  return NULL;
-}
-
-/* where that text starts: its first non-blank characters searched from the line libxml2 gives
- * the node (the line it ends on, for text over several lines), back to the element's line */
-static base_loc text_loc(reader* rd, const xmlNode* c) {
-  const mdl_text* t = &rd->r.text;
-  const char* s = (const char*)c->content;
-  s += strspn(s, " \t\r\n");
-  size_t k = strcspn(s, " \t\r\n<&");
-  int line = c->line > 0 && c->line <= t->nlines ? c->line : 1;
-  int stop = c->parent && c->parent->line > 0 ? c->parent->line : 1;
-  for (int ln = line; k > 0 && ln >= stop; ln--) {
-    size_t a = t->line_start[ln - 1], b = ln < t->nlines ? t->line_start[ln] : t->len;
-    for (size_t i = a; i + k <= b; i++)
-      if (memcmp(t->text + i, s, k) == 0) return mdl_text_loc(t, i, 1);
-  }
-  return el_loc(rd, c->parent);
-}
-
-static void on_schema_error(void* ud, xmlErrorPtr err) {
-  reader* rd = ud;
-  if (!err) return;
-  const char* msg = err->message ? err->message : "invalid";
-  char el[128] = "", attr[128] = "";
-  const char* rest = msg;
-  xmlNode* node = err->node;
-  if (node && node->type == XML_ATTRIBUTE_NODE) {
-    snprintf(attr, sizeof attr, "%s", (const char*)node->name);
-    node = node->parent;
-  }
-  if (strncmp(msg, "Element '", 9) == 0) {
-    const char* p = quoted_after(msg, "Element '", el, sizeof el);
-    if (p && strncmp(p, ", attribute '", 13) == 0)
-      p = quoted_after(p, ", attribute '", attr, sizeof attr);
-    if (p && p[0] == ':') p++;
-    while (p && *p == ' ') p++;
-    if (p) rest = p;
-  }
-  if (!el[0] && node) snprintf(el, sizeof el, "%s", (const char*)node->name);
-  /* libxml2 reports a bad value twice (facet, then type): keep the first */
-  if (node && node == rd->last_node && attr[0] && strcmp(attr, rd->last_attr) == 0) return;
-  rd->last_node = node;
-  snprintf(rd->last_attr, sizeof rd->last_attr, "%s", attr);
-  char out[480];
-  rewrite_schema_msg(out, sizeof out, el, attr[0] ? attr : NULL, rest, node);
-  base_loc l;
-  const xmlNode* text = strstr(out, "must not contain text") ? text_child(node) : NULL;
-  if (text)
-    l = text_loc(rd, text);
-  else if (node && node->type == XML_ELEMENT_NODE)
-    l = !attr[0]                          ? el_loc(rd, node)
-        : strstr(out, "has no attribute") ? attr_name_loc(rd, node, attr)
-                                          : attr_loc(rd, node, attr);
-  else
-    l = (base_loc){rd->r.text.ast_path, err->line, 0};
-  mdl_err(&rd->r, BASE_ERR_INPUT, l, "%s", out);
-}
-
-static int validate(reader* rd) {
-  /* the copy built into the library is the only schema: the tool never reads its sources */
-  char* xsd = mdl_schema_text();
-  if (!xsd) {
-    mdl_err(&rd->r, BASE_ERR_MEMORY, (base_loc){NULL, 0, 0}, "out of memory loading the schema");
-    return -1;
-  }
-  xmlSchemaParserCtxtPtr pc = xmlSchemaNewMemParserCtxt(xsd, (int)strlen(xsd));
-  xmlSchemaPtr schema = pc ? xmlSchemaParse(pc) : NULL;
-  if (pc) xmlSchemaFreeParserCtxt(pc);
-  free(xsd);
-  if (!schema) {
-    mdl_err(&rd->r, BASE_ERR_INPUT, (base_loc){NULL, 0, 0}, "the model schema itself is invalid");
-    return -1;
-  }
-  xmlSchemaValidCtxtPtr vc = xmlSchemaNewValidCtxt(schema);
-  int rc = -1;
-  if (vc) {
-    int before = rd->r.d ? rd->r.d->nerrors : 0;
-    xmlSchemaSetValidStructuredErrors(vc, on_schema_error, rd);
-    rc = xmlSchemaValidateDoc(vc, rd->doc);
-    xmlSchemaFreeValidCtxt(vc);
-    if (rc != 0 && rd->r.d && rd->r.d->nerrors == before)
-      mdl_err(&rd->r, BASE_ERR_INPUT, el_loc(rd, rd->root), "the model does not match the schema");
-  }
-  xmlSchemaFree(schema);
-  return rc == 0 ? 0 : -1;
 }
 
 /* ---- building the model ---- */
@@ -582,12 +81,12 @@ static int is(const xmlNode* el, const char* name) {
   return el->type == XML_ELEMENT_NODE && strcmp((const char*)el->name, name) == 0;
 }
 
-static void* alloc_array(reader* rd, int n, size_t size) {
-  return n > 0 ? base_arena_alloc(arena(rd), (size_t)n * size) : NULL;
+static void* alloc_array(mdl_xreader* rd, int n, size_t size) {
+  return n > 0 ? base_arena_alloc(mdl_xr_arena(rd), (size_t)n * size) : NULL;
 }
 
-static mdl_ast* num_node(reader* rd, double v, base_loc loc) {
-  mdl_ast* e = base_arena_alloc(arena(rd), sizeof *e);
+static mdl_ast* num_node(mdl_xreader* rd, double v, base_loc loc) {
+  mdl_ast* e = base_arena_alloc(mdl_xr_arena(rd), sizeof *e);
   if (!e) return NULL;
   e->kind = MDL_NUM;
   e->type = MDL_SCALAR;
@@ -599,7 +98,7 @@ static mdl_ast* num_node(reader* rd, double v, base_loc loc) {
 
 static const char* const reserved[] = {"N", "t", "length", "length_rate"};
 
-static void declare(reader* rd, const char* name, mdl_name_kind kind, int index, base_loc loc,
+static void declare(mdl_xreader* rd, const char* name, mdl_name_kind kind, int index, base_loc loc,
                     const char* dof) {
   for (size_t i = 0; i < sizeof reserved / sizeof *reserved; i++)
     if (strcmp(name, reserved[i]) == 0) {
@@ -621,7 +120,7 @@ static void declare(reader* rd, const char* name, mdl_name_kind kind, int index,
             mdl_name_kind_what(old->kind), old->loc.line);
 }
 
-static void add_dof(reader* rd, int body, int is_rot, int slot, const char* name, base_loc loc,
+static void add_dof(mdl_xreader* rd, int body, int is_rot, int slot, const char* name, base_loc loc,
                     int* out) {
   mdl_model* m = rd->r.m;
   int i = m->ndofs++;
@@ -639,33 +138,33 @@ static void add_dof(reader* rd, int body, int is_rot, int slot, const char* name
   declare(rd, str_printf(rd, "u_%s", name), MDL_NK_SPEED, i, loc, name);
 }
 
-static int count_words_attr(reader* rd, xmlNode* el, const char* name) {
+static int count_words_attr(mdl_xreader* rd, xmlNode* el, const char* name) {
   mdl_span sp;
   int s[1], l[1];
-  if (!get_attr(rd, el, name, &sp)) return 0;
+  if (!mdl_get_attr(rd, el, name, &sp)) return 0;
   return split_words(&sp, s, l, 0);
 }
 
 /* the joint of one body: translations, then the rotation's dofs */
-static void read_joint(reader* rd, xmlNode* bel, int bi) {
+static void read_joint(mdl_xreader* rd, xmlNode* bel, int bi) {
   mdl_model* m = rd->r.m;
   mdl_body* b = &m->bodies[bi];
   for (xmlNode* c = bel->children; c; c = c->next) {
     if (!is(c, "translation")) continue;
     if (b->ntrans == 3) {
-      mdl_err(&rd->r, BASE_ERR_INPUT, el_loc(rd, c),
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_el_loc(rd, c),
               "body '%s' has more than 3 translations; a joint allows at most 3", b->name);
       break;
     }
     int slot = b->ntrans++;
-    add_dof(rd, bi, 0, slot, attr_str(rd, c, "dof", ""), attr_loc(rd, c, "dof"),
+    add_dof(rd, bi, 0, slot, attr_str(rd, c, "dof", ""), mdl_attr_loc(rd, c, "dof"),
             &b->trans_dof[slot]);
   }
   int nrotel = 0;
   for (xmlNode* c = bel->children; c; c = c->next) {
     if (!is(c, "rotation")) continue;
     if (nrotel++) {
-      mdl_err(&rd->r, BASE_ERR_INPUT, el_loc(rd, c),
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_el_loc(rd, c),
               "body '%s' has a second <rotation>; give all rotations of a joint in one, e.g. "
               "dofs=\"a b c\" axes=\"1 2 3\"",
               b->name);
@@ -673,8 +172,8 @@ static void read_joint(reader* rd, xmlNode* bel, int bi) {
     }
     mdl_span ds, as;
     int dst[8], dln[8], ast[8], aln[8];
-    get_attr(rd, c, "dofs", &ds);
-    get_attr(rd, c, "axes", &as);
+    mdl_get_attr(rd, c, "dofs", &ds);
+    mdl_get_attr(rd, c, "axes", &as);
     int nd = split_words(&ds, dst, dln, 8), na = split_words(&as, ast, aln, 8);
     if (nd == 2) {
       mdl_err(&rd->r, BASE_ERR_INPUT, mdl_span_dloc(&ds, dst[1]),
@@ -691,7 +190,7 @@ static void read_joint(reader* rd, xmlNode* bel, int bi) {
     }
     if (na != nd) {
       mdl_err(&rd->r, BASE_ERR_INPUT,
-              na > nd ? mdl_span_dloc(&as, ast[nd]) : attr_loc(rd, c, "axes"),
+              na > nd ? mdl_span_dloc(&as, ast[nd]) : mdl_attr_loc(rd, c, "axes"),
               "rotation of body '%s' has %d dof%s but %d ax%s", b->name, nd, nd == 1 ? "" : "s", na,
               na == 1 ? "is" : "es");
       continue;
@@ -727,7 +226,7 @@ static void read_joint(reader* rd, xmlNode* bel, int bi) {
 }
 
 /* pass 1: every declared name, in document order */
-static void declare_all(reader* rd) {
+static void declare_all(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   int ndof = 0, nsmall = 0;
   for (xmlNode* c = rd->root->children; c; c = c->next) {
@@ -755,13 +254,13 @@ static void declare_all(reader* rd) {
         if (is(j, "rotation")) ndof += 3;
       }
       if (m->nbodies == MDL_MAX_BODIES + 1)
-        mdl_err(&rd->r, BASE_ERR_LIMIT, el_loc(rd, c),
+        mdl_err(&rd->r, BASE_ERR_LIMIT, mdl_el_loc(rd, c),
                 "too many bodies: this is body %d, the limit is %d", m->nbodies, MDL_MAX_BODIES);
     }
     int nitems = m->nparams + m->ninputs + rd->nuser_points + m->nloads + m->noutputs +
                  rd->ninitial_el + rd->nsmall_el;
     if (nitems == MDL_MAX_ITEMS + 1)
-      mdl_err(&rd->r, BASE_ERR_LIMIT, el_loc(rd, c),
+      mdl_err(&rd->r, BASE_ERR_LIMIT, mdl_el_loc(rd, c),
               "too many elements: this is element %d besides the bodies, the limit is %d", nitems,
               MDL_MAX_ITEMS);
   }
@@ -792,7 +291,7 @@ static void declare_all(reader* rd) {
   rd->nominal_el = alloc_array(rd, rd->nnominal_el, sizeof *rd->nominal_el);
 
   /* N's origin, then each body's origin and mass center, then the points of the file */
-  base_loc rloc = el_loc(rd, rd->root);
+  base_loc rloc = mdl_el_loc(rd, rd->root);
   mdl_point* n0 = &m->points[0];
   n0->name = "N.origin";
   n0->body = -1;
@@ -803,7 +302,7 @@ static void declare_all(reader* rd) {
   m->ndofs = 0;
   for (xmlNode* c = rd->root->children; c; c = c->next) {
     if (c->type != XML_ELEMENT_NODE) continue;
-    base_loc nloc = attr_loc(rd, c, "name");
+    base_loc nloc = mdl_attr_loc(rd, c, "name");
     if (is(c, "parameter")) {
       mdl_param* p = &m->params[ip];
       p->name = attr_str(rd, c, "name", "");
@@ -869,8 +368,8 @@ static void declare_all(reader* rd) {
     } else if (is(c, "gravity") || is(c, "experiment")) {
       xmlNode** slot = is(c, "gravity") ? &rd->gravity_el : &rd->experiment_el;
       if (*slot)
-        mdl_err(&rd->r, BASE_ERR_INPUT, el_loc(rd, c), "<%s> is given twice (first at line %d)",
-                (const char*)c->name, el_loc(rd, *slot).line);
+        mdl_err(&rd->r, BASE_ERR_INPUT, mdl_el_loc(rd, c), "<%s> is given twice (first at line %d)",
+                (const char*)c->name, mdl_el_loc(rd, *slot).line);
       else
         *slot = c;
     } else if (is(c, "small")) {
@@ -884,20 +383,20 @@ static void declare_all(reader* rd) {
 }
 
 /* parses `attr` into exactly `count` expressions; 0 when absent, -1 on error */
-static int parse_attr(reader* rd, xmlNode* el, const char* attr, int count, const char* what,
+static int parse_attr(mdl_xreader* rd, xmlNode* el, const char* attr, int count, const char* what,
                       mdl_ast** out, base_loc* starts) {
   mdl_span sp;
-  if (!get_attr(rd, el, attr, &sp)) return 0;
+  if (!mdl_get_attr(rd, el, attr, &sp)) return 0;
   mdl_ast* tmp[16];
   base_loc st[16];
-  int n = mdl_parse_list(tmp, st, 16, arena(rd), &sp, rd->r.d);
+  int n = mdl_parse_list(tmp, st, 16, mdl_xr_arena(rd), &sp, rd->r.d);
   if (n < 0) return -1;
   if (n != count) {
     if (count == 1)
       mdl_err(&rd->r, BASE_ERR_INPUT, st[1], "%s must be one expression, but has %d values", what,
               n);
     else
-      mdl_err(&rd->r, BASE_ERR_INPUT, n > count ? st[count] : attr_loc(rd, el, attr),
+      mdl_err(&rd->r, BASE_ERR_INPUT, n > count ? st[count] : mdl_attr_loc(rd, el, attr),
               "%s needs %d comma-separated values, but has %d", what, count, n);
     return -1;
   }
@@ -909,7 +408,7 @@ static int parse_attr(reader* rd, xmlNode* el, const char* attr, int count, cons
 }
 
 /* one typed expression attribute; -1 on error, 0 absent, 1 read */
-static int expr_attr(reader* rd, xmlNode* el, const char* attr, int count, mdl_type want,
+static int expr_attr(mdl_xreader* rd, xmlNode* el, const char* attr, int count, mdl_type want,
                      const mdl_cx* cx, mdl_ast** out, base_loc* starts) {
   int rc = parse_attr(rd, el, attr, count, cx->what, out, starts);
   if (rc <= 0) return rc;
@@ -918,7 +417,7 @@ static int expr_attr(reader* rd, xmlNode* el, const char* attr, int count, mdl_t
   return 1;
 }
 
-static const char* whatf(reader* rd, const char* fmt, const char* name) {
+static const char* whatf(mdl_xreader* rd, const char* fmt, const char* name) {
   return str_printf(rd, fmt, name);
 }
 
@@ -928,9 +427,9 @@ static mdl_cx cx_make(const char* what, int allow) {
 }
 
 /* a body name (or N) in an attribute: the index, -1 for N; -3 after an error */
-static int body_ref(reader* rd, xmlNode* el, const char* attr, const char* role) {
+static int body_ref(mdl_xreader* rd, xmlNode* el, const char* attr, const char* role) {
   const char* v = attr_str(rd, el, attr, NULL);
-  base_loc l = attr_loc(rd, el, attr);
+  base_loc l = mdl_attr_loc(rd, el, attr);
   if (!v) return -3;
   if (strcmp(v, "N") == 0) return -1;
   const mdl_name* nm = mdl_names_find(&rd->r.names, v);
@@ -949,9 +448,9 @@ static int body_ref(reader* rd, xmlNode* el, const char* attr, const char* role)
 }
 
 /* a point name in an attribute (P, B.origin, B.cm, N.origin): index into points, -1 on error */
-static int point_ref(reader* rd, xmlNode* el, const char* attr, const char* role) {
+static int point_ref(mdl_xreader* rd, xmlNode* el, const char* attr, const char* role) {
   const char* v = attr_str(rd, el, attr, NULL);
-  base_loc l = attr_loc(rd, el, attr);
+  base_loc l = mdl_attr_loc(rd, el, attr);
   if (!v) return -1;
   mdl_model* m = rd->r.m;
   const char* dot = strchr(v, '.');
@@ -990,14 +489,14 @@ static int point_ref(reader* rd, xmlNode* el, const char* attr, const char* role
 }
 
 /* parents: defined earlier, no cycles */
-static void resolve_parents(reader* rd) {
+static void resolve_parents(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   int* raw = alloc_array(rd, m->nbodies, sizeof *raw);
   int nerr = rd->r.d->nerrors;
   for (int i = 0; i < m->nbodies; i++) raw[i] = body_ref(rd, rd->body_el[i], "parent", "parent");
   for (int i = 0; i < m->nbodies; i++) {
     mdl_body* b = &m->bodies[i];
-    base_loc l = attr_loc(rd, rd->body_el[i], "parent");
+    base_loc l = mdl_attr_loc(rd, rd->body_el[i], "parent");
     b->parent = raw[i] < -1 ? -1 : raw[i];
     if (raw[i] < i) continue;
     if (raw[i] == i) {
@@ -1027,7 +526,7 @@ static void resolve_parents(reader* rd) {
   rd->r.tree_ok = rd->r.d->nerrors == nerr;
 }
 
-static void read_params(reader* rd) {
+static void read_params(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   for (int i = 0; i < m->nparams; i++) {
     mdl_param* p = &m->params[i];
@@ -1065,7 +564,7 @@ static int unit_value(double u[3], const mdl_model* m, const mdl_ast* e) {
 
 static const char* const xyz[3] = {"x", "y", "z"};
 
-static void check_inertia(reader* rd, const mdl_body* b, base_loc l) {
+static void check_inertia(mdl_xreader* rd, const mdl_body* b, base_loc l) {
   static const char* const parts[6] = {"Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"};
   double I[6], lam[3];
   if (mdl_check_finite(&rd->r, b->inertia, 6, whatf(rd, "inertia of body '%s'", b->name), parts))
@@ -1087,7 +586,7 @@ static void check_inertia(reader* rd, const mdl_body* b, base_loc l) {
              b->name, lam[2], lam[0], lam[1]);
 }
 
-static void read_body(reader* rd, int bi) {
+static void read_body(mdl_xreader* rd, int bi) {
   mdl_model* m = rd->r.m;
   mdl_body* b = &m->bodies[bi];
   xmlNode* el = rd->body_el[bi];
@@ -1117,7 +616,7 @@ static void read_body(reader* rd, int bi) {
   rc = expr_attr(rd, el, "inertia", 6, MDL_SCALAR, &cx, b->inertia, st);
   if (rc == 0)
     for (int k = 0; k < 6; k++) b->inertia[k] = num_node(rd, 0, b->loc);
-  if (rc > 0) check_inertia(rd, b, attr_loc(rd, el, "inertia"));
+  if (rc > 0) check_inertia(rd, b, mdl_attr_loc(rd, el, "inertia"));
 
   /* joint directions: constants fixed in the parent */
   mdl_cx dcx = cx_make(NULL, MDL_ALLOW_UNITS);
@@ -1198,7 +697,7 @@ static void read_body(reader* rd, int bi) {
   }
 }
 
-static void read_points(reader* rd) {
+static void read_points(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   for (int k = 0; k < rd->nuser_points; k++) {
     mdl_point* p = &m->points[1 + 2 * m->nbodies + k];
@@ -1212,7 +711,7 @@ static void read_points(reader* rd) {
   }
 }
 
-static void read_loads(reader* rd) {
+static void read_loads(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   for (int i = 0; i < m->nloads; i++) {
     mdl_load* l = &m->loads[i];
@@ -1222,11 +721,11 @@ static void read_loads(reader* rd) {
       l->point = point_ref(rd, el, "point1", "point1");
       l->point2 = point_ref(rd, el, "point2", "point2");
       if (l->point >= 0 && l->point == l->point2)
-        mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "point2"),
+        mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "point2"),
                 "lineforce '%s' joins point '%s' to itself", l->name, m->points[l->point].name);
       else if (l->point >= 0 && l->point2 >= 0 &&
                m->points[l->point].body == m->points[l->point2].body)
-        mdl_warn(&rd->r, attr_loc(rd, el, "point2"),
+        mdl_warn(&rd->r, mdl_attr_loc(rd, el, "point2"),
                  "lineforce '%s' joins two points of '%s': it has no effect", l->name,
                  m->points[l->point].body < 0 ? "N" : m->bodies[m->points[l->point].body].name);
       mdl_cx cx = cx_make(whatf(rd, "magnitude of lineforce '%s'", l->name),
@@ -1240,7 +739,7 @@ static void read_loads(reader* rd) {
     if (l->kind == MDL_FORCE) {
       l->point = point_ref(rd, el, "point", "point of application");
       if (b >= -1 && l->point >= 0 && m->points[l->point].body != b)
-        mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "point"),
+        mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "point"),
                 "point '%s' of force '%s' is fixed in '%s', not in '%s' (a force acts at a point "
                 "of its body)",
                 m->points[l->point].name, l->name,
@@ -1253,7 +752,7 @@ static void read_loads(reader* rd) {
       int rb = body_ref(rd, el, "reaction", "reaction body");
       l->reaction = rb < -1 ? -2 : rb;
       if (rb >= -1 && rb == b)
-        mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "reaction"),
+        mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "reaction"),
                 "%s '%s' has its reaction on the body it acts on", kind, l->name);
     }
     mdl_cx cx = cx_make(NULL, MDL_ALLOW_UNITS | MDL_ALLOW_VARYING);
@@ -1262,14 +761,14 @@ static void read_loads(reader* rd) {
     expr_attr(rd, el, "vector", 1, MDL_VECTOR, &cx, &l->expr, &st);
     /* on N alone it moves nothing: said, since it is most likely a body name left out */
     if (b == -1 && l->reaction == -2)
-      mdl_warn(&rd->r, attr_loc(rd, el, "body"),
+      mdl_warn(&rd->r, mdl_attr_loc(rd, el, "body"),
                "%s '%s' acts on N and has no reaction body: it has no effect on the model", kind,
                l->name);
   }
 }
 
 /* a coordinate q_<dof> or speed u_<dof> named in <small> or <initial>; NULL after an error */
-static const mdl_name* state_ref(reader* rd, const char* name, base_loc l, const char* el,
+static const mdl_name* state_ref(mdl_xreader* rd, const char* name, base_loc l, const char* el,
                                  const char* role) {
   const mdl_name* nm = name ? mdl_names_find(&rd->r.names, name) : NULL;
   if (!nm) {
@@ -1298,7 +797,7 @@ static const mdl_name* state_ref(reader* rd, const char* name, base_loc l, const
 
 /* start values (<initial>) or nominals (<nominal>, > 0) of states: constants, evaluated with
  * the parameters' values */
-static void read_state_values(reader* rd, xmlNode** els, int nels, const char* el_name,
+static void read_state_values(mdl_xreader* rd, xmlNode** els, int nels, const char* el_name,
                               double* q_dst, double* u_dst) {
   mdl_model* m = rd->r.m;
   const int nominal = q_dst == m->q_nominal;
@@ -1309,15 +808,15 @@ static void read_state_values(reader* rd, xmlNode** els, int nels, const char* e
   for (int k = 0; k < nels; k++) {
     xmlNode* el = els[k];
     const char* name = attr_str(rd, el, "name", "");
-    const mdl_name* nm = state_ref(rd, name, attr_loc(rd, el, "name"), el_name,
+    const mdl_name* nm = state_ref(rd, name, mdl_attr_loc(rd, el, "name"), el_name,
                                    nominal ? "have nominals" : "have initial values");
     if (!nm || !first_q || !first_u || !q_dst || !u_dst) continue;
     int speed = nm->kind == MDL_NK_SPEED;
     xmlNode** first = speed ? &first_u[nm->index] : &first_q[nm->index];
     if (*first) {
-      mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "name"),
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "name"),
               "%s: '%s' is given twice (first at line %d)", el_name, name,
-              el_loc(rd, *first).line);
+              mdl_el_loc(rd, *first).line);
       continue;
     }
     *first = el;
@@ -1346,7 +845,7 @@ double mdl_state_nominal(const mdl_model* m, int speed, int i) {
   return 1.0;
 }
 
-static void read_rest(reader* rd) {
+static void read_rest(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   base_loc st;
   for (int i = 0; i < m->noutputs; i++) {
@@ -1365,7 +864,7 @@ static void read_rest(reader* rd) {
   }
   for (int k = 0; k < rd->nsmall_el; k++) {
     mdl_span sp;
-    if (!get_attr(rd, rd->small_el[k], "names", &sp)) continue;
+    if (!mdl_get_attr(rd, rd->small_el[k], "names", &sp)) continue;
     int ws[64], wl[64];
     int n = split_words(&sp, ws, wl, 64);
     for (int w = 0; w < n && w < 64; w++) {
@@ -1394,12 +893,13 @@ static void read_rest(reader* rd) {
     attr_double(rd, el, "step", &m->step_size);
     attr_double(rd, el, "tolerance", &m->tolerance);
     if (!(m->stop_time > m->start_time))
-      mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "stop"),
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "stop"),
               "experiment stop (%g) must be after start (%g)", m->stop_time, m->start_time);
     if (!(m->step_size > 0))
-      mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "step"), "experiment step must be positive");
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "step"),
+              "experiment step must be positive");
     if (!(m->tolerance > 0))
-      mdl_err(&rd->r, BASE_ERR_INPUT, attr_loc(rd, el, "tolerance"),
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "tolerance"),
               "experiment tolerance must be positive");
   }
 }
@@ -1407,7 +907,7 @@ static void read_rest(reader* rd) {
 /* entities declared in a DOCTYPE are not expanded (the schema validator cannot see through
  * them, and the places of what they hold would be lost): the first reference to one is an error
  * at the reference itself */
-static int refuse_entities(reader* rd) {
+static int refuse_entities(mdl_xreader* rd) {
   xmlDtdPtr dtd = rd->doc->intSubset;
   if (!dtd) return 0;
   const mdl_text* t = &rd->r.text;
@@ -1443,7 +943,7 @@ void mdl_free(mdl_model* m) {
 
 /* a URDF document: converted into a model's text, which is read as any model file. Diagnostics of
  * that second reading would point into the converted text, so they keep only the file name. */
-static mdl_model* read_urdf(reader* rd, const char* path, const mdl_read_options* o) {
+static mdl_model* read_urdf(mdl_xreader* rd, const char* path, const mdl_read_options* o) {
   base_diags* d = rd->r.d;
   base_buf conv = {0};
   int rc = mdl_urdf_convert(&conv, rd->root, &rd->r.text, o ? o->urdf : NULL, d);
@@ -1473,7 +973,7 @@ mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_re
   if (!diags) diags = &local;
   if (!path) path = "<string>";
   int nerr0 = diags->nerrors;
-  reader rd;
+  mdl_xreader rd;
   memset(&rd, 0, sizeof rd);
   mdl_model* m = calloc(1, sizeof *m);
   if (!m) {
@@ -1499,7 +999,7 @@ mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_re
                "the model file is empty (a model is a <model> element)");
     goto fail;
   }
-  xmlSetStructuredErrorFunc(&rd, on_xml_error);
+  xmlSetStructuredErrorFunc(&rd, mdl_on_xml_error);
   rd.doc = xmlReadMemory(copy, (int)len, path, NULL, XML_PARSE_NONET);
   xmlSetStructuredErrorFunc(NULL, NULL);
   if (!rd.doc || rd.xml_failed) {
@@ -1514,7 +1014,7 @@ mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_re
     goto fail;
   }
   size_t cursor = 0;
-  index_elements(&rd, rd.root, &cursor);
+  mdl_xml_index(&rd, rd.root, &cursor);
   if (!xmlStrcmp(rd.root->name, BAD_CAST "robot") && !rd.root->ns) {
     m = read_urdf(&rd, path, o);
     if (!m && diags->nerrors == nerr0)
@@ -1522,7 +1022,7 @@ mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_re
     if (diags == &local) base_diags_free(&local);
     return m;
   }
-  if (validate(&rd) < 0) goto fail;
+  if (mdl_validate(&rd) < 0) goto fail;
 
   m->name = attr_str(&rd, rd.root, "name", "");
   m->description = attr_str(&rd, rd.root, "description", "");
