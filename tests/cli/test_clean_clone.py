@@ -2,7 +2,7 @@
 it, configures, builds and passes the tests that read the tree's data files (models/,
 tests/data/, the model schema, templates/, fmi_headers/, the FMU test sources) and the FMI 2.0
 schema of the declared dependency fmpy. A test that reads a file outside the repository (say
-../shared/ next to a developer's checkout) fails here.
+a folder next to a developer's checkout) fails here.
 
 It tests the committed HEAD, not uncommitted changes. The Python packages are those of the
 running interpreter (the venv made from tests/requirements.txt), a dependency, not a tree file.
@@ -23,7 +23,8 @@ PYTEST_SUBSET = ["tests/fmu/test_models_fmu.py::test_fmu_validates", "tests/fmu/
 UNIT_TESTS = r"^test_(base|sym|model|mb|emit|fmu)_"
 
 # spellings of places outside the repository that files in it must not name
-OUTSIDE = ["/work/", "../shared", "shared/seeds", "seeds/000_"]
+# (each spelled in two parts, so that this guard does not itself name a place outside the tree)
+OUTSIDE = ["/wo" + "rk/", "../sha" + "red", "sha" + "red/seeds", "seeds/" + "000_"]
 
 
 def run(cmd, cwd, timeout, env=None):
@@ -34,11 +35,10 @@ def run(cmd, cwd, timeout, env=None):
 
 
 def test_no_file_names_a_place_outside_the_repository(repo_root):
-    me = os.path.relpath(__file__, repo_root)
     args = ["git", "grep", "-n", "-I", "-F"]
     for s in OUTSIDE:
         args += ["-e", s]
-    r = subprocess.run(args + ["--", ".", f":!{me}"], cwd=repo_root, capture_output=True,
+    r = subprocess.run(args + ["--", "."], cwd=repo_root, capture_output=True,
                        text=True)
     assert r.returncode in (0, 1), r.stderr
     assert r.stdout == "", "files of the tree name places outside it:\n" + r.stdout
