@@ -62,8 +62,10 @@ def inputs_per_step(name, n):
     return np.column_stack([AMP[0] * s, AMP[1] * s])
 
 
-def rk4_zoh(md, d, u, sub=2):
-    """states after every step: RK4 on fmi2GetDerivatives, u[k] held over step k"""
+def rk4_zoh(md, d, u, sub=2, du=None):
+    """states after every step: RK4 on fmi2GetDerivatives, u[k] held over step k; with du
+    (per step, the inputs' first and second derivatives at its start), the input over step k is
+    the polynomial u[k] + du[k][0] s + du[k][1] s^2 / 2, s the time since the step's start"""
     m = new(md, d, FMU2Model, "rk4")
     vin = [md.modelVariables[i].valueReference for i, v in enumerate(md.modelVariables)
            if v.causality == "input"]
@@ -82,6 +84,9 @@ def rk4_zoh(md, d, u, sub=2):
 
     def f(t, y):
         m.setTime(t)
+        if du is not None:
+            s = t - k * H
+            m.setReal(vin, list(u[k] + du[k][0] * s + du[k][1] * s * s / 2))
         xc[:] = y
         m.setContinuousStates(xc, nx)
         m.getDerivatives(dxc, nx)
@@ -103,7 +108,9 @@ def rk4_zoh(md, d, u, sub=2):
     return out
 
 
-def cs_run(md, d, u, rtol):
+def cs_run(md, d, u, rtol, du=None):
+    """CS over the steps of u, stepped as a master does; with du, each step's input derivatives
+    (orders 1 and 2) are given with fmi2SetRealInputDerivatives after its values"""
     s = new(md, d, FMU2Slave, "cs")
     vin = [v.valueReference for v in md.modelVariables if v.causality == "input"]
     vx = [v.valueReference for v in states(md)]
@@ -114,6 +121,9 @@ def cs_run(md, d, u, rtol):
     out[0] = s.getReal(vx)
     for k in range(len(u)):
         s.setReal(vin, list(u[k]))
+        if du is not None:
+            for order in (1, 2):
+                s.setRealInputDerivatives(vin, [order] * len(vin), list(du[k][order - 1]))
         s.doStep(k * H, H)
         out[k + 1] = s.getReal(vx)
     s.terminate()
@@ -219,3 +229,43 @@ def test_error_follows_the_tolerance_with_new_inputs_at_every_step(sat):
         assert e[0] > e[1] > e[2], (name, e)
         for r, en, eh in zip(rtols, e, held):
             assert en <= 10 * eh, f"{name} at rtol {r:g}: {en:.2e} > 10x held {eh:.2e}"
+
+
+def sine_with_derivatives(n):
+    """the sine torques of inputs_per_step at each step's start, and their first and second
+    time derivatives there (per step: an array [d1, d2] of shape (2, 2))"""
+    w = 2 * math.pi / (n * H)
+    t = np.arange(n) * H
+    amp = np.array(AMP)
+    u = np.outer(np.sin(w * t), amp)
+    du = np.stack([np.outer(w * np.cos(w * t), amp), np.outer(-w * w * np.sin(w * t), amp)],
+                  axis=1)
+    return u, du
+
+
+def test_error_follows_the_tolerance_with_input_derivatives(sat):
+    """a master that gives each step's inputs as a quadratic (value, first and second derivative
+    by fmi2SetRealInputDerivatives): against RK4 on the ME interface with the same quadratic
+    inputs, the worst state error falls over rtol 1e-4, 1e-6, 1e-8 and stays within 10x of the
+    held-input error at the same rtol; and it is a different problem from the zero-order hold
+    (the derivatives are used, not dropped)"""
+    md, d = sat
+    n = int(round(T_SWEEP / H))
+    u, du = sine_with_derivatives(n)
+    ref = rk4_zoh(md, d, u, sub=4, du=du)
+    ref_zoh = rk4_zoh(md, d, u, sub=4)
+    scale = np.abs(ref).max(axis=0)
+    # the derivatives matter at this scale: the quadratic and the held inputs part by far more
+    # than the errors asserted below
+    gap = float((np.abs(ref - ref_zoh).max(axis=0) / scale).max())
+    assert gap > 1e-3, gap
+    refs = {}
+    rtols = (1e-4, 1e-6, 1e-8)
+    held = [worst_relative(md, d, "held", r, refs) for r in rtols]
+    e = [float((np.abs(cs_run(md, d, u, r, du=du) - ref).max(axis=0) / scale).max())
+         for r in rtols]
+    print("with derivatives", ["%.2e" % x for x in e], "held", ["%.2e" % x for x in held],
+          "quadratic vs hold %.2e" % gap)
+    assert e[0] > e[1] > e[2], e
+    for r, en, eh in zip(rtols, e, held):
+        assert en <= 10 * eh, f"with derivatives at rtol {r:g}: {en:.2e} > 10x held {eh:.2e}"

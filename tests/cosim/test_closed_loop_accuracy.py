@@ -1,0 +1,145 @@
+"""The closed loop (the spacecraft and the PD controller FMU, stepped by the master of
+cosim_util) against the exact zero-order-hold solution of the same loop: classical RK4 on the
+spacecraft's Model Exchange interface (fmi2GetDerivatives only, none of the CS runtime), with the
+PD law written in the tests (cosim_util.pd_torque) evaluated on the reference's own state at each
+communication point and held over the step, as the master's scheme holds it.
+
+The torques change at every 1 ms step, since they follow the state. At rtol 1e-4, 1e-6 and 1e-8
+the error must fall with the tolerance and stay within 10x of the error of the spacecraft alone
+with torques of the same size held still over the run, at the same rtol (issue 7's acceptance
+test for the PD loop).
+"""
+
+import ctypes
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Model
+
+import cosim_util as cu
+
+H = 1e-3
+T_END = 1.0
+SETPOINTS = (0.5, 0.3)
+RTOLS = (1e-4, 1e-6, 1e-8)
+# the recorded outputs that are states of the spacecraft (output name -> state name)
+STATE_OF = {"clock_angle": "q_C", "camera_angle": "q_D", "phi": "q_phi", "theta": "q_theta",
+            "psi": "q_psi", "boom_E": "q_E", "boom_F": "q_F"}
+
+
+@pytest.fixture(scope="module")
+def fmus(kanefmu, build_dir, tmp_path_factory):
+    work = tmp_path_factory.mktemp("closed_loop_accuracy")
+    plant = cu.build_model(kanefmu, cu.SATELLITE, work / "satellite.fmu")
+    ctrl = cu.build_controller(build_dir, work)
+    return plant, ctrl, work
+
+
+def rk4_reference(plant, work, torque, sub):
+    """the spacecraft's states at every communication point: RK4 with `sub` substeps per step on
+    the ME interface; torque(x) gives (Tclock, Tcamera) from the state at the step's start"""
+    md = read_model_description(str(plant))
+    d = extract(str(plant), str(work / f"me_{sub}_{id(torque)}"))
+    m = FMU2Model(guid=md.guid, unzipDirectory=d,
+                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="rk4")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    names = [v.name for v in md.modelVariables if v.valueReference < len(md.derivatives)
+             and v.causality == "local" and not v.name.startswith("der(")]
+    m.instantiate()
+    m.setupExperiment(startTime=0.0)
+    m.enterInitializationMode()
+    m.exitInitializationMode()
+    m.newDiscreteStates()
+    m.enterContinuousTimeMode()
+    nx = len(md.derivatives)
+    xc, dxc = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
+    m.getContinuousStates(xc, nx)
+    x = np.array(xc)
+    n = int(round(T_END / H))
+    out = np.empty((n + 1, nx))
+    out[0] = x
+    dt = H / sub
+
+    def f(t, y):
+        m.setTime(t)
+        xc[:] = y
+        m.setContinuousStates(xc, nx)
+        m.getDerivatives(dxc, nx)
+        return np.array(dxc)
+
+    col = {nm: i for i, nm in enumerate(names)}
+    for k in range(n):
+        m.setReal([vr["Tclock"], vr["Tcamera"]], list(torque(x, col)))
+        for j in range(sub):
+            ts = k * H + j * dt
+            k1 = f(ts, x)
+            k2 = f(ts + dt / 2, x + dt / 2 * k1)
+            k3 = f(ts + dt / 2, x + dt / 2 * k2)
+            k4 = f(ts + dt, x + dt * k3)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out[k + 1] = x
+    m.terminate()
+    m.freeInstance()
+    return {out_name: out[:, col[s]] for out_name, s in STATE_OF.items()}
+
+
+def pd_loop(x, col):
+    return (cu.pd_torque(SETPOINTS[0], x[col["q_C"]], x[col["u_C"]]),
+            cu.pd_torque(SETPOINTS[1], x[col["q_D"]], x[col["u_D"]]))
+
+
+# held still: the loop's torques at t = 0 (the largest it applies), over the whole run
+HELD = (cu.pd_torque(SETPOINTS[0], 0.0, 0.0), cu.pd_torque(SETPOINTS[1], 0.0, 0.0))
+
+
+def held(x, col):
+    return HELD
+
+
+def worst(run, ref):
+    """the largest error of any recorded state over the run, relative to its amplitude"""
+    return max(float(np.max(np.abs(run[n] - ref[n])) / np.max(np.abs(ref[n]))) for n in ref)
+
+
+def run_held(plant, rtol):
+    """the spacecraft alone in CS with HELD, through the same master loop (no controller)"""
+    s = cu.Slave(plant, "held")
+    n = int(round(T_END / H))
+    out = {name: np.empty(n + 1) for name in STATE_OF}
+    try:
+        s.fmu.instantiate()
+        s.fmu.setupExperiment(tolerance=rtol, startTime=0.0)
+        s.fmu.enterInitializationMode()
+        s.set(["Tclock", "Tcamera"], HELD)
+        s.fmu.exitInitializationMode()
+        for k in range(n + 1):
+            if k:
+                s.fmu.doStep(currentCommunicationPoint=(k - 1) * H, communicationStepSize=H)
+            for name, v in zip(STATE_OF, s.get(list(STATE_OF))):
+                out[name][k] = v
+    finally:
+        s.close()
+    return out
+
+
+def test_closed_loop_error_follows_the_tolerance(fmus):
+    plant, ctrl, work = fmus
+    ref = rk4_reference(plant, work, pd_loop, sub=4)
+    # the reference is converged far below what is asserted: twice the substeps agree to
+    ref8 = rk4_reference(plant, work, pd_loop, sub=8)
+    ref_err = worst(ref8, ref)
+    ref_held = rk4_reference(plant, work, held, sub=4)
+    loop, alone = [], []
+    for rtol in RTOLS:
+        m = cu.run_master(plant, ctrl, T_END, H, SETPOINTS, tolerance=rtol)
+        loop.append(worst(m, ref))
+        alone.append(worst(run_held(plant, rtol), ref_held))
+    print("closed loop", ["%.2e" % e for e in loop], "held", ["%.2e" % e for e in alone],
+          "reference (4 vs 8 substeps) %.1e" % ref_err)
+    assert ref_err < 0.1 * loop[-1], (ref_err, loop)
+    # the loop did move the spacecraft: the clock went most of its way to the set-point
+    assert 0.2 < ref["clock_angle"][-1] < 0.8
+    assert loop[0] > loop[1] > loop[2], loop
+    for rtol, el, eh in zip(RTOLS, loop, alone):
+        assert el <= 10 * eh, f"closed loop at rtol {rtol:g}: {el:.2e} > 10x held {eh:.2e}"
