@@ -217,10 +217,20 @@ static volatile sig_atomic_t stop_signal;
 static void on_stop_signal(int sig) { stop_signal = sig; }
 
 /* ---- running the compiler ---- */
-/* runs argv in its own process group, collecting stdout and stderr; returns the exit status, or
- * -1 if it did not run. A stop signal kills the group and returns -2. */
-static int run(base_buf* output, const char* dir, char* const* argv, const fmu_input* in) {
+/* one child process: argv in its own process group, stdout and stderr into out */
+typedef struct {
+  char* const* argv;
+  base_buf* out;
+  pid_t pid;
+  int fd;     /* the read end of its output pipe, -1 once at end of file */
+  int status; /* exit status; -1 if it did not run */
+  int done;
+} job;
+
+static int job_start(job* j, const char* dir) {
   int fd[2];
+  j->pid = -1;
+  j->fd = -1;
   if (pipe(fd) != 0) return -1;
   pid_t pid = fork();
   if (pid < 0) {
@@ -244,47 +254,132 @@ static int run(base_buf* output, const char* dir, char* const* argv, const fmu_i
     /* the compiler's own temporary files go into dir/cc-tmp, which the build empties and
      * removes whatever happens (a compiler killed by a stop signal cannot remove them) */
     setenv("TMPDIR", "cc-tmp", 1);
-    execvp(argv[0], argv);
-    fprintf(stderr, "cannot run %s: %s\n", argv[0], strerror(errno));
+    execvp(j->argv[0], j->argv);
+    fprintf(stderr, "cannot run %s: %s\n", j->argv[0], strerror(errno));
     _exit(127);
   }
   setpgid(pid, pid); /* also here: no window in which a signal finds the child in our group */
   close(fd[1]);
-  char chunk[4096];
+  j->pid = pid;
+  j->fd = fd[0];
+  return 0;
+}
+
+/* SIGTERM first, so that the compiler removes its own temporary files; what is left of the
+ * group after 2 s is killed */
+static void job_kill(job* j) {
+  int status;
+  if (j->fd >= 0) close(j->fd);
+  j->fd = -1;
+  if (j->pid <= 0 || j->done) return;
+  kill(-j->pid, SIGTERM);
+  for (int i = 0; i < 200 && waitpid(j->pid, &status, WNOHANG) == 0; i++) sleep_ms(10);
+  kill(-j->pid, SIGKILL);
+  while (waitpid(j->pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  for (int i = 0; i < 200 && kill(-j->pid, 0) == 0; i++) sleep_ms(10); /* the rest of the group */
+  j->done = 1;
+}
+
+static void job_reap(job* j) {
+  int status;
+  close(j->fd);
+  j->fd = -1;
+  pid_t r;
+  while ((r = waitpid(j->pid, &status, 0)) < 0 && errno == EINTR) {
+  }
+  j->done = 1;
+  if (r < 0)
+    j->status = -1;
+  else if (WIFEXITED(status))
+    j->status = WEXITSTATUS(status);
+  else
+    j->status = 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+/* the number of compilers run at once: KANEFMU_JOBS, else the processors online */
+static int build_jobs(void) {
+  const char* e = getenv("KANEFMU_JOBS");
+  if (e && *e) {
+    char* end;
+    long v = strtol(e, &end, 10);
+    if (*end == 0 && v >= 1 && v <= 256) return (int)v;
+  }
+  long n = sysconf(_SC_NPROCESSORS_ONLN);
+  return n >= 1 ? (n > 64 ? 64 : (int)n) : 1;
+}
+
+/* runs the n jobs, at most maxpar at a time, in the order given, collecting each one's output;
+ * their statuses are in js[i].status. Returns 0, -1 when one did not start (the others are
+ * stopped), or -2 when a stop signal came (all are killed). */
+static int run_jobs(job* js, int n, int maxpar, const char* dir, const fmu_input* in) {
+  int next = 0, running = 0, rc = 0;
   double t0 = base_now_ms();
   int slow_said = 0;
-  for (;;) {
-    if (stop_signal) break;
-    struct pollfd pf = {fd[0], POLLIN, 0};
-    int pr = poll(&pf, 1, 250);
-    if (pr < 0 && errno != EINTR) break;
+  char chunk[4096];
+  for (int i = 0; i < n; i++) {
+    js[i].pid = -1;
+    js[i].fd = -1;
+    js[i].status = -1;
+    js[i].done = 0;
+  }
+  while (next < n || running > 0) {
+    if (stop_signal) {
+      rc = -2;
+      break;
+    }
+    while (next < n && running < maxpar) {
+      if (job_start(&js[next], dir) != 0) {
+        js[next].done = 1;
+        rc = -1;
+        break;
+      }
+      next++;
+      running++;
+    }
+    if (rc) break;
+    struct pollfd pf[64];
+    int who[64], np = 0;
+    for (int i = 0; i < next && np < 64; i++)
+      if (js[i].fd >= 0) {
+        pf[np].fd = js[i].fd;
+        pf[np].events = POLLIN;
+        pf[np].revents = 0;
+        who[np++] = i;
+      }
+    int pr = poll(pf, (nfds_t)np, 250);
+    if (pr < 0 && errno != EINTR) {
+      rc = -1;
+      break;
+    }
     if (!slow_said && in->progress && base_now_ms() - t0 > 10000) {
       slow_said = 1;
       in->progress(in->progress_ctx, "slow", -1);
     }
-    if (pr <= 0) continue;
-    ssize_t n = read(fd[0], chunk, sizeof chunk);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    for (ssize_t i = 0; i < n; i++) base_buf_putc(output, chunk[i]);
-  }
-  close(fd[0]);
-  int status;
-  if (stop_signal) {
-    /* SIGTERM first, so that the compiler removes its own temporary files; what is left of the
-     * group after 2 s is killed */
-    kill(-pid, SIGTERM);
-    for (int i = 0; i < 200 && waitpid(pid, &status, WNOHANG) == 0; i++) sleep_ms(10);
-    kill(-pid, SIGKILL);
-    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    for (int k = 0; pr > 0 && k < np; k++) {
+      if (!pf[k].revents) continue;
+      job* j = &js[who[k]];
+      ssize_t got = read(j->fd, chunk, sizeof chunk);
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) {
+        job_reap(j);
+        running--;
+        continue;
+      }
+      for (ssize_t i = 0; i < got; i++) base_buf_putc(j->out, chunk[i]);
     }
-    for (int i = 0; i < 200 && kill(-pid, 0) == 0; i++) sleep_ms(10); /* the rest of the group */
-    return -2;
   }
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return -1;
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  if (rc)
+    for (int i = 0; i < next; i++) job_kill(&js[i]);
+  return rc;
+}
+
+/* runs one command (as run_jobs); returns its exit status, -1 if it did not run, -2 when a stop
+ * signal came */
+static int run(base_buf* output, const char* dir, char* const* argv, const fmu_input* in) {
+  job j = {argv, output, -1, -1, -1, 0};
+  int rc = run_jobs(&j, 1, 1, dir, in);
+  return rc ? rc : j.status;
 }
 
 /* compiler messages with the temporary directory taken out of the paths, error lines first */
@@ -374,6 +469,117 @@ static base_code write_text(made_list* m, base_diags* diags, const char* path, c
   bad |= fclose(f) != 0;
   if (bad) return base_error(diags, BASE_ERR_IO, nowhere, "%s: cannot write", path);
   return BASE_OK;
+}
+
+static int is_source(const char* a) {
+  size_t n = strlen(a);
+  return a[0] != '-' && n > 2 && strcmp(a + n - 2, ".c") == 0;
+}
+
+/* The recipe's one command compiles every source and links them; run as it stands, the compiler
+ * takes the sources one after the other. Instead: one `-c` compile per source (the command's
+ * arguments before its first source, minus the link's -shared, -o and -Wl, ones, then
+ * `-c SOURCE -o objs/K-NAME.o`), run side by side (build_jobs), the largest source first; then
+ * the command itself with each source replaced by its object. The same compiler, flags and
+ * order of inputs: the library is the one the single command makes. Returns as run(): 0, the
+ * failing compiler's exit status, -1 when one did not run, -2 on a stop signal; the messages of
+ * the compiles in the recipe's order of the sources, then the link's. */
+static int compile_and_link(base_buf* out, const char* tmpdir, char** args, int nargs,
+                            made_list* made, const fmu_input* in) {
+  int nsrc = 0, first = -1;
+  for (int i = 0; i < nargs; i++)
+    if (is_source(args[i])) {
+      if (first < 0) first = i;
+      nsrc++;
+    }
+  int maxpar = build_jobs();
+  if (nsrc < 2 || maxpar < 2) return run(out, tmpdir, args, in);
+
+  int status = -1;
+  argv_list* cmds = calloc((size_t)nsrc, sizeof *cmds);
+  base_buf* outs = calloc((size_t)nsrc, sizeof *outs);
+  int* src_of = calloc((size_t)nsrc, sizeof *src_of); /* job k compiles args[src_of[k]] */
+  long* size = calloc((size_t)nsrc, sizeof *size);
+  argv_list link = {0};
+  char* objdir = str_printf("%s/objs", tmpdir);
+  if (!cmds || !outs || !src_of || !size || !objdir || mkdir(objdir, 0755) != 0) goto end;
+  made_add(made, objdir);
+  objdir = NULL;
+  for (int i = 0, k = 0; i < nargs; i++) {
+    if (!is_source(args[i])) continue;
+    src_of[k] = i;
+    struct stat st;
+    char* path = args[i][0] == '/' ? str_printf("%s", args[i]) : str_printf("%s/%s", tmpdir, args[i]);
+    size[k] = path && stat(path, &st) == 0 ? (long)st.st_size : 0;
+    free(path);
+    k++;
+  }
+  /* the largest first (the generated model, as a rule): it bounds the wall time */
+  int* order = calloc((size_t)nsrc, sizeof *order);
+  if (!order) goto end;
+  for (int k = 0; k < nsrc; k++) order[k] = k;
+  for (int a = 1; a < nsrc; a++)
+    for (int b = a; b > 0 && size[order[b]] > size[order[b - 1]]; b--) {
+      int t = order[b];
+      order[b] = order[b - 1];
+      order[b - 1] = t;
+    }
+  char** obj = calloc((size_t)nsrc, sizeof *obj);
+  if (!obj) {
+    free(order);
+    goto end;
+  }
+  int ok = 1;
+  for (int k = 0; k < nsrc && ok; k++) {
+    const char* src = args[src_of[k]];
+    const char* base = strrchr(src, '/');
+    base = base ? base + 1 : src;
+    obj[k] = str_printf("objs/%d-%.*s.o", k, (int)(strlen(base) - 2), base);
+    ok = obj[k] != NULL;
+    if (ok) made_add(made, str_printf("%s/%s", tmpdir, obj[k]));
+    for (int i = 0; i < first && ok; i++) {
+      if (!strcmp(args[i], "-shared") || !strncmp(args[i], "-Wl,", 4)) continue;
+      if (!strcmp(args[i], "-o")) {
+        i++;
+        continue;
+      }
+      ok = argv_push(&cmds[k], str_printf("%s", args[i]));
+    }
+    ok = ok && argv_push(&cmds[k], str_printf("-c")) && argv_push(&cmds[k], str_printf("%s", src)) &&
+         argv_push(&cmds[k], str_printf("-o")) && argv_push(&cmds[k], str_printf("%s", obj[k]));
+  }
+  for (int i = 0, k = 0; i < nargs && ok; i++)
+    ok = argv_push(&link, str_printf("%s", is_source(args[i]) ? obj[k++] : args[i]));
+  if (ok) {
+    job* run_order = calloc((size_t)nsrc, sizeof *run_order);
+    if (run_order) {
+      for (int r = 0; r < nsrc; r++) {
+        run_order[r].argv = cmds[order[r]].v;
+        run_order[r].out = &outs[order[r]];
+      }
+      status = run_jobs(run_order, nsrc, maxpar, tmpdir, in);
+      for (int r = 0; r < nsrc && status == 0; r++)
+        if (run_order[r].status != 0) status = run_order[r].status;
+      free(run_order);
+    }
+    for (int k = 0; k < nsrc; k++) base_buf_puts(out, outs[k].data ? outs[k].data : "");
+    if (status == 0) status = run(out, tmpdir, link.v, in);
+  }
+  for (int k = 0; k < nsrc; k++) free(obj[k]);
+  free(obj);
+  free(order);
+end:
+  if (cmds)
+    for (int k = 0; k < nsrc; k++) fmu_recipe_free(cmds[k].v, cmds[k].n);
+  if (outs)
+    for (int k = 0; k < nsrc; k++) base_buf_free(&outs[k]);
+  fmu_recipe_free(link.v, link.n);
+  free(cmds);
+  free(outs);
+  free(src_of);
+  free(size);
+  free(objdir);
+  return status;
 }
 
 static int cmp_str(const void* a, const void* b) {
@@ -590,7 +796,7 @@ static base_code build(const char* out_path, base_diags* diags, const fmu_input*
     goto done_paths;
   }
   double t_cc = base_now_ms();
-  int status = stop_signal ? -2 : run(&cc_out, tmpdir, args, in);
+  int status = stop_signal ? -2 : compile_and_link(&cc_out, tmpdir, args, nargs, &made, in);
   empty_dir(cc_tmp);
   free(cc_tmp);
   if (status == -2) {
