@@ -512,6 +512,7 @@ static int cmd_build(const args* a) {
     memset(&in, 0, sizeof in);
     in.model_identifier = t.model_identifier;
     in.model_c = code.data;
+    in.model_parts = st.nparts;
     in.model_description = md.data;
     in.documentation = doc.data;
     /* --cflags: words separated by blanks, after the recipe's own flags (so -O3 overrides) */

@@ -16,7 +16,82 @@ typedef struct {
   int n;           /* dofs: u_i is x[n + i] */
   const int* cmap; /* constant index -> position in c[] */
   const char* const* cnames; /* position in c[] -> the constant's name */
+  struct seg_list* segs;     /* where model.c splits into parts (below) */
 } names;
+
+/* A large model.c is compiled in parts, side by side: `kanefmu build` compiles it once per part
+ * with -DKF_PART=k, each compile seeing the whole file but optimising only its part's pieces
+ * (the compiler's time is in optimisation, not parsing). The text is recorded as segments:
+ * common (declarations every part needs: macros, enums, prototypes), part one's (definitions
+ * that must exist once: tables, wrappers) and pieces of split functions, which go to parts in
+ * order, PART_STMTS statements to a part. Without KF_PART the file is the whole model, as any
+ * other compiler of the sources sees it. */
+enum { PART_STMTS = 6000 };
+typedef enum { SEG_COMMON, SEG_ONE, SEG_PIECE } seg_kind;
+typedef struct {
+  size_t end; /* the segment is out[previous end, end) */
+  seg_kind kind;
+  int stmts;
+} seg;
+typedef struct seg_list {
+  seg* v;
+  int n, cap;
+  int failed;
+} seg_list;
+
+/* closes the text written since the last mark as a segment of this kind */
+static void seg_mark(seg_list* l, const base_buf* out, seg_kind kind, int stmts) {
+  if (!l) return;
+  size_t start = l->n ? l->v[l->n - 1].end : 0;
+  if (out->len == start) return;
+  if (l->n == l->cap) {
+    int cap = l->cap ? 2 * l->cap : 64;
+    seg* v = realloc(l->v, (size_t)cap * sizeof *v);
+    if (!v) {
+      l->failed = 1;
+      return;
+    }
+    l->v = v;
+    l->cap = cap;
+  }
+  l->v[l->n++] = (seg){out->len, kind, stmts};
+}
+
+/* the parts: 1 when the pieces' statements fit one part, and then the text as written */
+static int seg_parts(const seg_list* l) {
+  long total = 0;
+  for (int i = 0; i < l->n; i++)
+    if (l->v[i].kind == SEG_PIECE) total += l->v[i].stmts;
+  return total > PART_STMTS ? (int)((total + PART_STMTS - 1) / PART_STMTS) : 1;
+}
+
+/* the text with each part's segments inside #if guards (nparts > 1) */
+static void seg_assemble(base_buf* dst, const char* text, const seg_list* l, int nparts) {
+  base_buf_printf(dst,
+                  "/* compiled in %d parts side by side by kanefmu build (-DKF_PART=1..%d, each "
+                  "part's pieces\n * optimised by one compiler); without KF_PART this file is the "
+                  "whole model */\n",
+                  nparts, nparts);
+  long cum = 0;
+  int open = 0; /* the part whose #if is open, 0 none */
+  size_t start = 0;
+  for (int i = 0; i < l->n; i++) {
+    const seg* g = &l->v[i];
+    int part = 0;
+    if (g->kind == SEG_ONE) part = 1;
+    if (g->kind == SEG_PIECE) {
+      part = 1 + (int)(cum / PART_STMTS);
+      if (part > nparts) part = nparts;
+      cum += g->stmts;
+    }
+    if (part != open && open) base_buf_printf(dst, "#endif /* KF_PART %d */\n", open);
+    if (part != open && part) base_buf_printf(dst, "#if !defined(KF_PART) || KF_PART == %d\n", part);
+    open = part;
+    base_buf_printf(dst, "%.*s", (int)(g->end - start), text + start);
+    start = g->end;
+  }
+  if (open) base_buf_printf(dst, "#endif /* KF_PART %d */\n", open);
+}
 
 static int is_ident_char(char c) {
   return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
@@ -409,6 +484,7 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
     nslots = sym_tape_slots(t, npieces, bounds, slot);
     if (nslots < 0) out->failed = 1;
   }
+  seg_mark(nm->segs, out, SEG_ONE, 0); /* what came before: a comment on the function */
   if (npieces == 1 || out->failed) {
     base_buf_printf(out, "%s%svoid %s(%s) {\n", f->attr, *f->attr ? " " : "", f->name, f->params);
     base_buf body = {0};
@@ -431,9 +507,16 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
     for (int i = 0; i < na && i < 14; i++) pargn[i] = f->argn[i];
     pargn[na < 14 ? na : 14] = "kf_w";
     pargn[(na < 14 ? na : 14) + 1] = NULL;
+    /* the pieces have external linkage (hidden by the build's -fvisibility): the parts of a
+     * model.c compiled in parts call each other's */
+    for (int i = 0; i < npieces; i++)
+      base_buf_printf(out, "%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w);\n", f->pattr,
+                      *f->pattr ? " " : "", f->name, i, f->params);
+    base_buf_puts(out, "\n");
+    seg_mark(nm->segs, out, SEG_COMMON, 0);
     for (int i = 0; i < npieces; i++) {
       base_buf_printf(out, "/* %s, part %d of %d */\n", f->name, i + 1, npieces);
-      base_buf_printf(out, "%s%sKF_PIECE static void %s_part%d(%s, double* restrict kf_w) {\n",
+      base_buf_printf(out, "%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w) {\n",
                       f->pattr, *f->pattr ? " " : "", f->name, i, f->params);
       base_buf body = {0};
       sym_tape_print_c_range(&body, t, tg, leaf_name, nm, 2, bounds[i], bounds[i + 1], slot,
@@ -447,6 +530,7 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
       put_body(out, pargn, &body);
       base_buf_free(&body);
       base_buf_puts(out, "}\n\n");
+      seg_mark(nm->segs, out, SEG_PIECE, bounds[i + 1] - bounds[i]);
     }
     base_buf_printf(out, "%s%svoid %s(%s) {\n  double kf_w[%d];\n", f->attr, *f->attr ? " " : "",
                     f->name, f->params, nslots > 0 ? nslots : 1);
@@ -457,6 +541,7 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
     }
     base_buf_puts(out, "}\n\n");
   }
+  seg_mark(nm->segs, out, SEG_ONE, 0);
   free(bounds);
   free(slot);
   sym_tape_free(t);
@@ -598,7 +683,12 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   }
   st.nz = w.nconds;
   t->n_event_indicators = st.nz;
-  names nm = {m, n, cmap, cnames};
+  seg_list segs = {0};
+  names nm = {m, n, cmap, cnames, &segs};
+  /* written to raw, then into out as one text or in parts (seg_assemble) */
+  base_buf* final = out;
+  base_buf raw = {0};
+  out = &raw;
 
   /* sizes and tables */
   base_buf_puts(out, "#include <math.h>\n\n#include \"kf_model.h\"\n\n");
@@ -617,10 +707,12 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                 "#else\n"
                 "#define KF_PIECE\n"
                 "#endif\n\n");
+  seg_mark(&segs, out, SEG_COMMON, 0);
   base_buf_printf(out,
                   "const int kf_nx = %d;\nconst int kf_np = %d;\nconst int kf_ni = %d;\n"
                   "const int kf_ny = %d;\nconst int kf_nc = %d;\nconst int kf_nz = %d;\n\n",
                   nx, np, ni, ny, st.nc, st.nz);
+  seg_mark(&segs, out, SEG_ONE, 0);
   {
     const char** nms = calloc((size_t)(nx + np + ni + ny + 1), sizeof *nms);
     base_buf* xn = calloc((size_t)nx + 1, sizeof *xn);
@@ -641,6 +733,7 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                cnames);
     free(nms);
   }
+  seg_mark(&segs, out, SEG_COMMON, 0);
   base_buf_puts(out, "const char kf_model_name[] = ");
   c_string(out, m->name);
   base_buf_puts(out, ";\n");
@@ -751,6 +844,16 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   free(ty);
   free(ys);
   free(dx);
+  seg_mark(&segs, out, SEG_ONE, 0);
+  st.nparts = segs.failed ? 1 : seg_parts(&segs);
+  if (st.nparts > 1)
+    seg_assemble(final, raw.data, &segs, st.nparts);
+  else if (raw.data)
+    base_buf_puts(final, raw.data);
+  if (raw.failed || segs.failed) final->failed = 1;
+  free(segs.v);
+  base_buf_free(&raw);
+  out = final;
   if (stats) *stats = st;
   if (out->failed || !hit || !deps)
     return base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
@@ -761,12 +864,15 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
 base_code emit_model_c(base_buf* out, base_diags* diags, const mb_system* s, emit_vartable* t,
                        char guid[39], emit_cgen_stats* stats) {
   base_buf body = {0};
+  emit_cgen_stats own;
+  if (!stats) stats = &own;
   base_code rc = emit_model_body(&body, diags, s, t, stats);
   if (rc != BASE_OK) {
     base_buf_free(&body);
     return rc;
   }
   emit_guid(guid, body.data, body.len);
+  int parts = stats->nparts;
   base_buf_puts(out, "/* model.c -- equations of motion of the model '");
   comment_text(out, s->model->name);
   base_buf_puts(out, "' (");
@@ -776,9 +882,11 @@ base_code emit_model_c(base_buf* out, base_diags* diags, const mb_system* s, emi
   base_buf_puts(out,
                 " with Sayers' vector/dyadic formalism on Kane's method.\n"
                 " * Implements templates/kf_model.h. Do not edit: regenerate from the model. */\n");
+  if (parts > 1) base_buf_puts(out, "#if !defined(KF_PART) || KF_PART == 1\n");
   base_buf_puts(out, "const char kf_guid[] = \"");
   base_buf_puts(out, guid);
   base_buf_puts(out, "\";\n");
+  if (parts > 1) base_buf_puts(out, "#endif\n");
   base_buf_puts(out, body.data);
   base_buf_free(&body);
   if (out->failed)

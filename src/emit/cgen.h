@@ -22,6 +22,7 @@ typedef struct {
   sym_opcount tangent_derivatives; /* one column of kf_jac_derivatives */
   sym_opcount tangent_outputs;     /* one column of kf_jac_outputs */
   int nc, nz;
+  int nparts; /* model.c's parts, compiled side by side with -DKF_PART=1..nparts (1: one) */
 } emit_cgen_stats;
 
 /* only the derivative computation, for `kanefmu stats` without writing code */

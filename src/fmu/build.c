@@ -479,40 +479,49 @@ static int is_source(const char* a) {
 /* The recipe's one command compiles every source and links them; run as it stands, the compiler
  * takes the sources one after the other. Instead: one `-c` compile per source (the command's
  * arguments before its first source, minus the link's -shared, -o and -Wl, ones, then
- * `-c SOURCE -o objs/K-NAME.o`), run side by side (build_jobs), the largest source first; then
- * the command itself with each source replaced by its object. The same compiler, flags and
- * order of inputs: the library is the one the single command makes. Returns as run(): 0, the
+ * `-c SOURCE -o objs/K-NAME.o`; the generated model once per part with -DKF_PART=k when it comes
+ * in parts), run side by side (build_jobs at a time), the largest first; then the command itself
+ * with each source replaced by its objects. The same compiler, flags and order of inputs, so the
+ * library is the one the single command makes for a model in one part, and the same whatever
+ * the number of jobs. Returns as run(): 0, the
  * failing compiler's exit status, -1 when one did not run, -2 on a stop signal; the messages of
  * the compiles in the recipe's order of the sources, then the link's. */
 static int compile_and_link(base_buf* out, const char* tmpdir, char** args, int nargs,
-                            made_list* made, const fmu_input* in) {
+                            const char* model_c, made_list* made, const fmu_input* in) {
+  /* the generated model may come in parts: one compile (and object) per part */
+  int parts = in->model_parts > 1 ? in->model_parts : 1;
   int nsrc = 0, first = -1;
   for (int i = 0; i < nargs; i++)
     if (is_source(args[i])) {
       if (first < 0) first = i;
-      nsrc++;
+      nsrc += strcmp(args[i], model_c) ? 1 : parts;
     }
   int maxpar = build_jobs();
-  if (nsrc < 2 || maxpar < 2) return run(out, tmpdir, args, in);
+  if (nsrc < 2) return run(out, tmpdir, args, in);
 
   int status = -1;
   argv_list* cmds = calloc((size_t)nsrc, sizeof *cmds);
   base_buf* outs = calloc((size_t)nsrc, sizeof *outs);
   int* src_of = calloc((size_t)nsrc, sizeof *src_of); /* job k compiles args[src_of[k]] */
   long* size = calloc((size_t)nsrc, sizeof *size);
+  int* part_of = calloc((size_t)nsrc, sizeof *part_of); /* 0, or the model's part 1..parts */
   argv_list link = {0};
   char* objdir = str_printf("%s/objs", tmpdir);
-  if (!cmds || !outs || !src_of || !size || !objdir || mkdir(objdir, 0755) != 0) goto end;
+  if (!cmds || !outs || !src_of || !size || !part_of || !objdir || mkdir(objdir, 0755) != 0) goto end;
   made_add(made, objdir);
   objdir = NULL;
   for (int i = 0, k = 0; i < nargs; i++) {
     if (!is_source(args[i])) continue;
-    src_of[k] = i;
     struct stat st;
     char* path = args[i][0] == '/' ? str_printf("%s", args[i]) : str_printf("%s/%s", tmpdir, args[i]);
-    size[k] = path && stat(path, &st) == 0 ? (long)st.st_size : 0;
+    long sz = path && stat(path, &st) == 0 ? (long)st.st_size : 0;
     free(path);
-    k++;
+    int np = strcmp(args[i], model_c) ? 1 : parts;
+    for (int p = 0; p < np; p++, k++) {
+      src_of[k] = i;
+      size[k] = sz / np; /* a part is about its share of the file */
+      part_of[k] = np > 1 ? p + 1 : 0;
+    }
   }
   /* the largest first (the generated model, as a rule): it bounds the wall time */
   int* order = calloc((size_t)nsrc, sizeof *order);
@@ -534,7 +543,9 @@ static int compile_and_link(base_buf* out, const char* tmpdir, char** args, int 
     const char* src = args[src_of[k]];
     const char* base = strrchr(src, '/');
     base = base ? base + 1 : src;
-    obj[k] = str_printf("objs/%d-%.*s.o", k, (int)(strlen(base) - 2), base);
+    obj[k] = part_of[k] ? str_printf("objs/%d-%.*s.part%d.o", k, (int)(strlen(base) - 2), base,
+                                     part_of[k])
+                        : str_printf("objs/%d-%.*s.o", k, (int)(strlen(base) - 2), base);
     ok = obj[k] != NULL;
     if (ok) made_add(made, str_printf("%s/%s", tmpdir, obj[k]));
     for (int i = 0; i < first && ok; i++) {
@@ -545,11 +556,19 @@ static int compile_and_link(base_buf* out, const char* tmpdir, char** args, int 
       }
       ok = argv_push(&cmds[k], str_printf("%s", args[i]));
     }
+    if (ok && part_of[k]) ok = argv_push(&cmds[k], str_printf("-DKF_PART=%d", part_of[k]));
     ok = ok && argv_push(&cmds[k], str_printf("-c")) && argv_push(&cmds[k], str_printf("%s", src)) &&
          argv_push(&cmds[k], str_printf("-o")) && argv_push(&cmds[k], str_printf("%s", obj[k]));
   }
-  for (int i = 0, k = 0; i < nargs && ok; i++)
-    ok = argv_push(&link, str_printf("%s", is_source(args[i]) ? obj[k++] : args[i]));
+  for (int i = 0, k = 0; i < nargs && ok; i++) {
+    if (!is_source(args[i])) {
+      ok = argv_push(&link, str_printf("%s", args[i]));
+      continue;
+    }
+    do
+      ok = argv_push(&link, str_printf("%s", obj[k++]));
+    while (ok && k < nsrc && src_of[k] == i);
+  }
   if (ok) {
     job* run_order = calloc((size_t)nsrc, sizeof *run_order);
     if (run_order) {
@@ -577,6 +596,7 @@ end:
   free(cmds);
   free(outs);
   free(src_of);
+  free(part_of);
   free(size);
   free(objdir);
   return status;
@@ -796,7 +816,7 @@ static base_code build(const char* out_path, base_diags* diags, const fmu_input*
     goto done_paths;
   }
   double t_cc = base_now_ms();
-  int status = stop_signal ? -2 : compile_and_link(&cc_out, tmpdir, args, nargs, &made, in);
+  int status = stop_signal ? -2 : compile_and_link(&cc_out, tmpdir, args, nargs, "sources/model.c", &made, in);
   empty_dir(cc_tmp);
   free(cc_tmp);
   if (status == -2) {

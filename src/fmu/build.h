@@ -21,6 +21,8 @@ typedef struct {
   const char* cc;            /* NULL: $CC, else "cc" (split at blanks, as make does) */
   const char* const* cflags; /* extra compiler arguments for the recipe's {cflags} */
   int ncflags;
+  int model_parts; /* > 1: model.c is compiled in this many parts (-DKF_PART=1..n), see
+                    * emit/cgen.h; 0 or 1: in one */
   /* progress (may be NULL): (ctx, "compile" | "zip", ms) when a stage is done; (ctx, "slow", -1)
    * once when the compiler has run for more than 10 s */
   void (*progress)(void* ctx, const char* stage, double ms);

@@ -79,11 +79,13 @@ def test_sources_compile_side_by_side_then_link_once(kanefmu, repo_root, tmp_pat
     assert max(size, key=size.get) in first_two, (first_two, size)
     assert sorted(size, key=size.get)[-2] in first_two, (first_two, size)
 
-def test_one_job_compiles_in_one_command(kanefmu, repo_root, tmp_path):
-    cc, log = logging_cc(tmp_path, delay=0.0)
+def test_one_job_compiles_one_source_at_a_time(kanefmu, repo_root, tmp_path):
+    cc, log = logging_cc(tmp_path, delay=0.2)
     build(kanefmu, repo_root, tmp_path / "s.fmu", cc, jobs=1)
-    c = calls(log)
-    assert len(c) == 1 and "-c" not in c[0]["args"]
+    c = sorted(calls(log), key=lambda x: x["start"])
+    assert len(c) == 6 and "-c" not in c[-1]["args"]
+    for a, b in zip(c, c[1:]):
+        assert a["end"] <= b["start"] + 1e-3
 
 
 @pytest.mark.parametrize("jobs", [2, 3])
@@ -111,3 +113,76 @@ def test_a_failing_compile_is_reported_and_leaves_nothing(kanefmu, repo_root, tm
     assert r.returncode != 0
     assert "refused by the test" in r.stderr and "failed" in r.stderr
     assert list(out.iterdir()) == [] and list(tmp.iterdir()) == []
+
+
+def test_a_large_model_compiles_in_parts_to_the_same_numbers(kanefmu, repo_root, tmp_path):
+    """a 20-link chain's model.c comes in 2 parts: the build compiles it once per part
+    (-DKF_PART=1, 2) and links both objects; the FMU's derivatives are bit for bit those of the
+    same model.c compiled whole by the rebuild command of sources/README.txt"""
+    import ctypes
+    import shutil
+    import sys
+
+    import numpy as np
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Model
+
+    model = tmp_path / "chain20.xml"
+    subprocess.run([sys.executable, str(repo_root / "models/chain/chain.py"), "20", "-o",
+                    str(model)], check=True)
+    cc, log = logging_cc(tmp_path, delay=0.0)
+    out = tmp_path / "chain20.fmu"
+    env = dict(os.environ, CC=str(cc), KANEFMU_JOBS="2")
+    r = subprocess.run([str(kanefmu), "build", str(model), "-o", str(out)], capture_output=True,
+                       text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    c = calls(log)
+    model_parts = sorted(next(a for a in x["args"] if a.startswith("-DKF_PART="))
+                         for x in c if "sources/model.c" in x["args"])
+    assert model_parts == ["-DKF_PART=1", "-DKF_PART=2"]
+    link = next(x for x in c if "-c" not in x["args"])
+    assert sum(a.endswith(".o") and "model.part" in a for a in link["args"]) == 2
+
+    parts = tmp_path / "parts"
+    whole = tmp_path / "whole"
+    with zipfile.ZipFile(out) as z:
+        z.extractall(parts)
+    src = (parts / "sources" / "model.c").read_text()
+    assert "compiled in 2 parts" in src
+    shutil.copytree(parts, whole)
+    so = whole / "binaries" / "linux64" / "chain20.so"
+    so.unlink()
+    readme = (whole / "sources" / "README.txt").read_text()
+    command = next(l for l in readme.splitlines() if l.strip().startswith("cc ")).split()
+    assert "-DKF_PART" not in " ".join(command)
+    r = subprocess.run(command, cwd=whole / "sources", capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    shutil.move(str(whole / "sources" / "chain20.so"), str(so))
+
+    md = read_model_description(str(out))
+    nx = len(md.derivatives)
+    rng = np.random.default_rng(3)
+    states = rng.uniform(-1.0, 1.0, size=(4, nx))
+
+    def derivatives(d, name):
+        m = FMU2Model(guid=md.guid, unzipDirectory=str(d),
+                      modelIdentifier=md.modelExchange.modelIdentifier, instanceName=name)
+        m.instantiate()
+        m.setupExperiment(startTime=0.0)
+        m.enterInitializationMode()
+        m.exitInitializationMode()
+        m.enterContinuousTimeMode()
+        res = []
+        x, dx = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
+        for s in states:
+            x[:] = list(s)
+            m.setContinuousStates(x, nx)
+            m.getDerivatives(dx, nx)
+            res.append(list(dx))
+        m.terminate()
+        m.freeInstance()
+        return np.array(res)
+
+    a, b = derivatives(parts, "parts"), derivatives(whole, "whole")
+    assert np.all(np.isfinite(a)) and np.abs(a).max() > 0
+    assert np.array_equal(a, b), np.abs(a - b).max()

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*/*.xml"))
-FUNCTION = re.compile(r"^(?:(?:KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) (\w+)\((.*?)\) \{\n(.*?)^\}",
+FUNCTION = re.compile(r"^(?:(?:KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) (\w+)\(([^;{}]*?)\) \{\n(.*?)^\}",
                       re.S | re.M)
 STATEMENT = re.compile(r"^\s*(?:const double (z\d+)|(\w+\[\w+\])) = (.*?);(?: /\* [^*]* \*/)?$")
 CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log", "fabs",
