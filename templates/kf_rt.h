@@ -127,6 +127,7 @@ typedef struct kf_inst {
   /* ARKODE (ARKStep), the one-step Runge-Kutta solver for steps with new inputs (kf_rt_cs.c) */
   void* ark;          /* ARKStep memory, made on demand */
   int ark_implicit;   /* it was made as DIRK (else explicit RK) */
+  int ark_order;      /* explicit: of this order */
   double ark_rtol;    /* with this tolerance */
   N_Vector ark_y;     /* wraps x, as yv does */
   N_Vector ark_abstol;
@@ -134,6 +135,9 @@ typedef struct kf_inst {
   SUNLinearSolver ark_ls;
   double ark_h;       /* its last step size, the next step's first one (0: estimate) */
   int ark_stiff;      /* solver auto: the explicit method was found too slow (stiff model) */
+  int erk_raised;     /* the explicit method's order above kf_erk_order's: raised when a step
+                       * took more than KF_ERK_RAISE_STEPS internal steps (0..3) */
+  int erk_busy;       /* communication steps in a row that did (0..KF_ERK_RAISE_RUN - 1) */
   long stiff_next;    /* solver auto: no stiffness check before this many Runge-Kutta steps */
   int new_inputs;     /* an input was set to a new value since the last fmi2DoStep */
   int cv_stale;       /* the Runge-Kutta solver stepped since CVODE did: CVODE must restart */

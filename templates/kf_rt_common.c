@@ -215,6 +215,8 @@ void kfrt_set_start_values(kf_inst* m) {
   m->have_step = 0;
   m->new_inputs = 0;
   m->ark_stiff = 0;
+  m->erk_raised = 0;
+  m->erk_busy = 0;
   m->stiff_next = 0;
 }
 

@@ -435,10 +435,39 @@ static void stiff_check(kf_inst* m, long taken, double t0, double tend) {
   }
 }
 
-/* the order of the explicit method: a low order is cheapest while the tolerance is loose (at
- * rtol 1e-6 the satellite's 1 ms steps are 1e-10 accurate with order 2), a higher one keeps
- * the steps long as it tightens */
+/* the order the explicit method starts with: a low order is cheapest while the tolerance is
+ * loose and the communication steps short (at rtol 1e-6 the satellite's 1 ms steps are 1e-10
+ * accurate with order 2, one internal step each), a higher one keeps the steps long as it
+ * tightens */
 static int kf_erk_order(double rtol) { return rtol >= 1e-7 ? 2 : rtol >= 1e-10 ? 3 : 4; }
+/* KF_ERK_RAISE_RUN communication steps in a row that each needed more than KF_ERK_RAISE_STEPS
+ * internal steps raise the order by one, up to 5 (ARKODE's Cash-Karp): with long communication
+ * steps a low order pays for its cheap stages with many steps (the car at 10 ms steps: 131 ms a
+ * 10 s run at rtol 1e-7 with order 2, 25 ms with order 5; the cost fell with the order at every
+ * rtol from 1e-4 to 1e-9). A run, not one step: a single busy step (a switch in the inputs, the
+ * first step's guess) says little. */
+#define KF_ERK_RAISE_STEPS 2
+#define KF_ERK_RAISE_RUN 4
+#define KF_ERK_MAX_ORDER 5
+static int erk_order(const kf_inst* m) {
+  const int p = kf_erk_order(m->rtol) + m->erk_raised;
+  return p < KF_ERK_MAX_ORDER ? p : KF_ERK_MAX_ORDER;
+}
+static void erk_raise(kf_inst* m, long taken, double t0, double tend) {
+  const int p = erk_order(m);
+  if (taken <= KF_ERK_RAISE_STEPS || p >= KF_ERK_MAX_ORDER) {
+    m->erk_busy = 0;
+    return;
+  }
+  if (++m->erk_busy < KF_ERK_RAISE_RUN) return;
+  m->erk_busy = 0;
+  m->erk_raised++;
+  if (kfrt_log_on(m, KF_LOG_ALL))
+    kfrt_log(m, fmi2OK, KF_LOG_ALL,
+             "fmi2DoStep: the explicit Runge-Kutta method of order %d took %ld steps from t = "
+             "%.17g to %.17g: order %d from now on",
+             p, taken, t0, tend, erk_order(m));
+}
 
 /* ERKStep and ARKStep share these calls, with the same signatures */
 typedef struct {
@@ -522,7 +551,8 @@ static int ark_create(kf_inst* m, int implicit) {
     ARK_TRY(m, ERKStepSetUserData(m->ark, m));
     ARK_TRY(m, ERKStepSVtolerances(m->ark, m->rtol, m->ark_abstol));
     ARK_TRY(m, ERKStepSetMaxNumSteps(m->ark, KF_CV_MXSTEP));
-    ARK_TRY(m, ERKStepSetOrder(m->ark, kf_erk_order(m->rtol)));
+    ARK_TRY(m, ERKStepSetOrder(m->ark, erk_order(m)));
+    m->ark_order = erk_order(m);
     if (kf_nz > 0) {
       ARK_TRY(m, ERKStepRootInit(m->ark, kf_nz, cv_root));
       ARK_TRY(m, ERKStepSetNoInactiveRootWarn(m->ark));
@@ -563,7 +593,9 @@ static int ark_create(kf_inst* m, int implicit) {
 
 /* ARKODE ready to take a step from (t, x): its state is reset to them, whatever it held */
 static int ark_ready(kf_inst* m, int implicit) {
-  if (m->ark && (m->ark_implicit != implicit || m->ark_rtol != m->rtol)) ark_forget(m);
+  if (m->ark && (m->ark_implicit != implicit || m->ark_rtol != m->rtol ||
+                 (!implicit && m->ark_order != erk_order(m))))
+    ark_forget(m);
   if (!m->ark && !ark_create(m, implicit)) return 0;
   const rk_api* a = rk(m);
   /* the explicit method starts with its last step size (no estimate: half its cost at 1 ms
@@ -658,7 +690,10 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   /* the step size ARKODE would take next: the next communication step's first one */
   double hcur = 0.0;
   if (a->current_step(m->ark, &hcur) == ARK_SUCCESS && hcur > 0.0) m->ark_h = hcur;
-  if (!implicit) stiff_check(m, taken, t0, tend);
+  if (!implicit) {
+    stiff_check(m, taken, t0, tend);
+    erk_raise(m, taken, t0, tend);
+  }
   m->t = tend;
   m->n_rk_steps++;
   kfrt_touch(m);
@@ -734,6 +769,7 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
     return step_failed(m, 0, t, t0, tend, "the states are not finite");
   m->ark_h = h;
   stiff_check(m, steps, t0, tend);
+  erk_raise(m, steps, t0, tend);
   m->t = tend;
   m->n_rk_steps++;
   m->cv_inputs_only = 0;
@@ -761,7 +797,7 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
     return fmi2OK;
   }
   const int rk = step_solver(m);
-  if (rk == 1 && kf_nz == 0 && kf_erk_order(m->rtol) == 2) return heun_integrate(m, t0, tend);
+  if (rk == 1 && kf_nz == 0 && erk_order(m) == 2) return heun_integrate(m, t0, tend);
   if (rk) return ark_integrate(m, t0, tend, rk == 2);
   if (!cv_ready(m)) {
     m->state = KF_ERROR;

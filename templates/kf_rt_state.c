@@ -12,7 +12,8 @@
  *       32    24  nx, np, ni, ny, nz, nc (int32)
  *       56     4  fmi2Type of the instance that saved it
  *       60     4  runtime flags: 1 = new inputs set since the last step, 2 = the explicit
- *                 Runge-Kutta method was found too slow for the model (solver auto)
+ *                 Runge-Kutta method was found too slow for the model (solver auto); bits
+ *                 2-3 the explicit method's order raise, 4-6 the busy steps in a row
  *       64    24  state machine state, solver, toleranceDefined, stopTimeDefined,
  *                 a-step-was-made, status of the last step (int32)
  *       88    40  t, rtol, startTime, stopTime, lastSuccessfulTime (double)
@@ -99,7 +100,8 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put32(b, 48, kf_nz);
   put32(b, 52, kf_nc);
   put32(b, 56, (int32_t)m->type);
-  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0));
+  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0) | ((m->erk_raised & 3) << 2) |
+                ((m->erk_busy & 7) << 4));
   put32(b, 64, m->state);
   put32(b, 68, m->solver);
   put32(b, 72, m->tol_defined);
@@ -220,6 +222,8 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->last_ok_time = getd(b, 120);
   m->new_inputs = (get32(b, 60) & 1) != 0;
   m->ark_stiff = (get32(b, 60) & 2) != 0;
+  m->erk_raised = (get32(b, 60) >> 2) & 3;
+  m->erk_busy = (get32(b, 60) >> 4) & 7;
   m->ark_h = 0.0;
   /* input derivatives are not part of a state: the importer sets them again */
   for (int i = 0; i < kf_ni; i++) m->in_d1[i] = m->in_d2[i] = m->in_t0[i] = 0.0;

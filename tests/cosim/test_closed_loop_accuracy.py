@@ -1,7 +1,7 @@
 """The closed loop (the spacecraft and the PD controller FMU, stepped by the master of
 cosim_util) against the exact zero-order-hold solution of the same loop: classical RK4 on the
-spacecraft's Model Exchange interface (fmi2GetDerivatives only, none of the CS runtime), with the
-PD law written in the tests (cosim_util.pd_torque) evaluated on the reference's own state at each
+spacecraft's Model Exchange interface (16 substeps per step; fmi2GetDerivatives only, none of the
+CS runtime), with the PD law written in the tests (cosim_util.pd_torque) evaluated on the reference's own state at each
 communication point and held over the step, as the master's scheme holds it.
 
 The torques change at every 1 ms step, since they follow the state. At rtol 1e-4, 1e-6 and 1e-8
@@ -125,21 +125,23 @@ def run_held(plant, rtol):
 
 def test_closed_loop_error_follows_the_tolerance(fmus):
     plant, ctrl, work = fmus
-    ref = rk4_reference(plant, work, pd_loop, sub=4)
-    # the reference is converged far below what is asserted: twice the substeps agree to
+    ref = rk4_reference(plant, work, pd_loop, sub=16)
+    # the reference's own error, by Richardson: RK4's error falls 16x when its step halves, so
+    # |ref(8 substeps) - ref(16)| is 15x the error of ref(16); it must be far below what is
+    # asserted
     ref8 = rk4_reference(plant, work, pd_loop, sub=8)
-    ref_err = worst(ref8, ref)
-    ref_held = rk4_reference(plant, work, held, sub=4)
+    ref_err = worst(ref8, ref) / 15
+    ref_held = rk4_reference(plant, work, held, sub=16)
     loop, alone = [], []
     for rtol in RTOLS:
         m = cu.run_master(plant, ctrl, T_END, H, SETPOINTS, tolerance=rtol)
         loop.append(worst(m, ref))
         alone.append(worst(run_held(plant, rtol), ref_held))
     print("closed loop", ["%.2e" % e for e in loop], "held", ["%.2e" % e for e in alone],
-          "reference (4 vs 8 substeps) %.1e" % ref_err)
+          "reference's own error %.1e" % ref_err)
     assert ref_err < 0.1 * loop[-1], (ref_err, loop)
     # the loop did move the spacecraft: the clock went most of its way to the set-point
     assert 0.2 < ref["clock_angle"][-1] < 0.8
-    assert loop[0] > loop[1] > loop[2], loop
+    assert all(b < a for a, b in zip(loop, loop[1:])) and loop[-1] <= loop[0] / 100, loop
     for rtol, el, eh in zip(RTOLS, loop, alone):
         assert el <= 10 * eh, f"closed loop at rtol {rtol:g}: {el:.2e} > 10x held {eh:.2e}"

@@ -214,6 +214,14 @@ def worst_relative(md, d, name, rtol, refs):
 T_SWEEP = 2.0
 
 
+def falls_with_the_tolerance(e):
+    """errors at rtol 1e-4, 1e-6, 1e-8: none above the one at a looser rtol, and down by a factor
+    100 at least over the sweep. Not strictly at each rtol: once the explicit method has raised
+    its order, one internal step per 1 ms communication step can be more accurate than rtol 1e-6
+    asks, and rtol 1e-6 and 1e-8 then take the same steps (the same error to 0.2%)"""
+    return all(b <= a * 1.01 for a, b in zip(e, e[1:])) and e[-1] <= e[0] / 100
+
+
 def test_error_follows_the_tolerance_with_new_inputs_at_every_step(sat):
     """inputs new at every 1 ms step (sine, dither): the worst state error falls with rtol over
     1e-4, 1e-6, 1e-8 and stays within 10x of the error with the inputs held still ('held': the
@@ -226,7 +234,7 @@ def test_error_follows_the_tolerance_with_new_inputs_at_every_step(sat):
     for name in ("sine", "dither"):
         e = [worst_relative(md, d, name, r, refs) for r in rtols]
         print(name, ["%.2e" % x for x in e], "held", ["%.2e" % x for x in held])
-        assert e[0] > e[1] > e[2], (name, e)
+        assert falls_with_the_tolerance(e), (name, e)
         for r, en, eh in zip(rtols, e, held):
             assert en <= 10 * eh, f"{name} at rtol {r:g}: {en:.2e} > 10x held {eh:.2e}"
 
@@ -266,6 +274,6 @@ def test_error_follows_the_tolerance_with_input_derivatives(sat):
          for r in rtols]
     print("with derivatives", ["%.2e" % x for x in e], "held", ["%.2e" % x for x in held],
           "quadratic vs hold %.2e" % gap)
-    assert e[0] > e[1] > e[2], e
+    assert falls_with_the_tolerance(e), e
     for r, en, eh in zip(rtols, e, held):
         assert en <= 10 * eh, f"with derivatives at rtol {r:g}: {en:.2e} > 10x held {eh:.2e}"
