@@ -135,9 +135,12 @@ typedef struct kf_inst {
   SUNLinearSolver ark_ls;
   double ark_h;       /* its last step size, the next step's first one (0: estimate) */
   int ark_stiff;      /* solver auto: the explicit method was found too slow (stiff model) */
-  int erk_raised;     /* the explicit method's order above kf_erk_order's: raised when a step
-                       * took more than KF_ERK_RAISE_STEPS internal steps (0..3) */
-  int erk_busy;       /* communication steps in a row that did (0..KF_ERK_RAISE_RUN - 1) */
+  int erk_raised;     /* the explicit method's order above kf_erk_order's (0..3), erk_choose */
+  int erk_n;          /* communication steps in its present window */
+  long erk_evals;     /* derivative evaluations in the window */
+  double erk_base;    /* > 0: order erk_raised is on trial against this many evaluations a step */
+  long erk_hold;      /* steps before the next trial */
+#define KF_ERK_WINDOW 8 /* communication steps per window of the order choice (kf_rt_cs.c) */
   long stiff_next;    /* solver auto: no stiffness check before this many Runge-Kutta steps */
   int new_inputs;     /* an input was set to a new value since the last fmi2DoStep */
   int cv_stale;       /* the Runge-Kutta solver stepped since CVODE did: CVODE must restart */

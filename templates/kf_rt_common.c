@@ -216,7 +216,10 @@ void kfrt_set_start_values(kf_inst* m) {
   m->new_inputs = 0;
   m->ark_stiff = 0;
   m->erk_raised = 0;
-  m->erk_busy = 0;
+  m->erk_n = 0;
+  m->erk_evals = 0;
+  m->erk_base = 0.0;
+  m->erk_hold = KF_ERK_WINDOW; /* the first steps, with the first step size's guess, say little */
   m->stiff_next = 0;
 }
 

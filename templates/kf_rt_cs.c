@@ -440,33 +440,64 @@ static void stiff_check(kf_inst* m, long taken, double t0, double tend) {
  * accurate with order 2, one internal step each), a higher one keeps the steps long as it
  * tightens */
 static int kf_erk_order(double rtol) { return rtol >= 1e-7 ? 2 : rtol >= 1e-10 ? 3 : 4; }
-/* KF_ERK_RAISE_RUN communication steps in a row that each needed more than KF_ERK_RAISE_STEPS
- * internal steps raise the order by one, up to 5 (ARKODE's Cash-Karp): with long communication
- * steps a low order pays for its cheap stages with many steps (the car at 10 ms steps: 131 ms a
- * 10 s run at rtol 1e-7 with order 2, 25 ms with order 5; the cost fell with the order at every
- * rtol from 1e-4 to 1e-9). A run, not one step: a single busy step (a switch in the inputs, the
- * first step's guess) says little. */
-#define KF_ERK_RAISE_STEPS 2
-#define KF_ERK_RAISE_RUN 4
+/* The order is then chosen by what it costs: every KF_ERK_WINDOW communication steps the
+ * derivative evaluations per step are averaged; above KF_ERK_RAISE_STEPS internal steps' worth
+ * at the present order, the next order (up to 5, ARKODE's Cash-Karp) is tried for a window, and
+ * kept only if it cost fewer evaluations; if not, the lower order comes back and no trial is made
+ * for KF_ERK_HOLD steps. With long communication steps a low order pays for its cheap stages with
+ * many steps (the car at 10 ms steps: 131 ms a 10 s run at rtol 1e-7 with order 2, 27 ms with
+ * the choice). The threshold is four steps, not two: with short steps and jumps in the inputs
+ * (the satellite's dithered 1 ms steps) rejected first steps make order 2 take two or three, and
+ * the next order, in ERKStep with its overhead, cost 2.2x the time at about as many
+ * evaluations. The first window after a start or an FMU state is skipped (the first step size is
+ * a guess). */
+#define KF_ERK_RAISE_STEPS 4
+#define KF_ERK_HOLD 1000
 #define KF_ERK_MAX_ORDER 5
 static int erk_order(const kf_inst* m) {
   const int p = kf_erk_order(m->rtol) + m->erk_raised;
   return p < KF_ERK_MAX_ORDER ? p : KF_ERK_MAX_ORDER;
 }
-static void erk_raise(kf_inst* m, long taken, double t0, double tend) {
-  const int p = erk_order(m);
-  if (taken <= KF_ERK_RAISE_STEPS || p >= KF_ERK_MAX_ORDER) {
-    m->erk_busy = 0;
+/* stages of ARKODE's default explicit table of each order (Heun-Euler, Bogacki-Shampine,
+ * Zonneveld, Cash-Karp) */
+static int erk_stages(int p) { return p <= 2 ? 2 : p == 3 ? 4 : p == 4 ? 5 : 6; }
+static void erk_choose(kf_inst* m, long evals, double t) {
+  if (m->erk_hold > 0) {
+    m->erk_hold--;
     return;
   }
-  if (++m->erk_busy < KF_ERK_RAISE_RUN) return;
-  m->erk_busy = 0;
+  m->erk_evals += evals;
+  if (++m->erk_n < KF_ERK_WINDOW) return;
+  const double avg = (double)m->erk_evals / m->erk_n;
+  m->erk_n = 0;
+  m->erk_evals = 0;
+  const int p = erk_order(m);
+  if (m->erk_base > 0.0) { /* the trial of order p ends */
+    const double base = m->erk_base;
+    m->erk_base = 0.0;
+    if (avg >= base) {
+      m->erk_raised--;
+      m->erk_hold = KF_ERK_HOLD;
+      if (kfrt_log_on(m, KF_LOG_ALL))
+        kfrt_log(m, fmi2OK, KF_LOG_ALL,
+                 "fmi2DoStep: t = %.17g: the explicit Runge-Kutta method of order %d took %.1f "
+                 "evaluations a step against %.1f at order %d: back to order %d",
+                 t, p, avg, base, erk_order(m), erk_order(m));
+      return;
+    }
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL,
+               "fmi2DoStep: t = %.17g: order %d kept (%.1f evaluations a step against %.1f)",
+               t, p, avg, base);
+  }
+  if (p >= KF_ERK_MAX_ORDER || avg <= KF_ERK_RAISE_STEPS * erk_stages(p)) return;
+  m->erk_base = avg;
   m->erk_raised++;
   if (kfrt_log_on(m, KF_LOG_ALL))
     kfrt_log(m, fmi2OK, KF_LOG_ALL,
-             "fmi2DoStep: the explicit Runge-Kutta method of order %d took %ld steps from t = "
-             "%.17g to %.17g: order %d from now on",
-             p, taken, t0, tend, erk_order(m));
+             "fmi2DoStep: t = %.17g: the explicit Runge-Kutta method of order %d took %.1f "
+             "evaluations a step: trying order %d",
+             t, p, avg, erk_order(m));
 }
 
 /* ERKStep and ARKStep share these calls, with the same signatures */
@@ -637,6 +668,8 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   const rk_api* a = rk(m);
   const double budget = step_budget(m, tend - t0);
   const long nst0 = ark_steps(m);
+  long nfe0 = 0;
+  if (!implicit) ERKStepGetNumRhsEvals(m->ark, &nfe0);
   int events = 0;
   for (;;) {
     double tret = m->t, tprev = NAN, tnow = NAN;
@@ -691,8 +724,10 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   double hcur = 0.0;
   if (a->current_step(m->ark, &hcur) == ARK_SUCCESS && hcur > 0.0) m->ark_h = hcur;
   if (!implicit) {
+    long nfe = nfe0;
+    ERKStepGetNumRhsEvals(m->ark, &nfe);
     stiff_check(m, taken, t0, tend);
-    erk_raise(m, taken, t0, tend);
+    erk_choose(m, nfe - nfe0, tend);
   }
   m->t = tend;
   m->n_rk_steps++;
@@ -727,17 +762,21 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
   const double hmax = m->r[KF_VR_MAX_STEP] > 0.0 ? m->r[KF_VR_MAX_STEP] : INFINITY;
   const double budget = step_budget(m, tend - t0);
   double t = m->t, h = m->ark_h > 0.0 ? m->ark_h : tend - t0;
-  long steps = 0;
+  long steps = 0, evals = 0;
   int k1_ok = 0;
   m->cv_failed_rhs = 0;
   while (t < tend) {
     h = fmin(h, hmax);
     const int last = t + h >= tend;
     const double hs = last ? tend - t : h;
-    if (!k1_ok && !heun_rhs(m, t, m->x, k1)) return step_failed(m, 0, t, t0, tend, "Runge-Kutta:");
+    if (!k1_ok) {
+      evals++;
+      if (!heun_rhs(m, t, m->x, k1)) return step_failed(m, 0, t, t0, tend, "Runge-Kutta:");
+    }
     k1_ok = 1;
     for (int i = 0; i < nx; i++) y1[i] = m->x[i] + hs * k1[i];
     double norm = INFINITY;
+    evals++;
     if (heun_rhs(m, t + hs, y1, k2)) {
       double s = 0.0;
       for (int i = 0; i < nx; i++) {
@@ -769,7 +808,7 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
     return step_failed(m, 0, t, t0, tend, "the states are not finite");
   m->ark_h = h;
   stiff_check(m, steps, t0, tend);
-  erk_raise(m, steps, t0, tend);
+  erk_choose(m, evals, tend);
   m->t = tend;
   m->n_rk_steps++;
   m->cv_inputs_only = 0;

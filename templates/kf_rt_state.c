@@ -13,7 +13,8 @@
  *       56     4  fmi2Type of the instance that saved it
  *       60     4  runtime flags: 1 = new inputs set since the last step, 2 = the explicit
  *                 Runge-Kutta method was found too slow for the model (solver auto); bits
- *                 2-3 the explicit method's order raise, 4-6 the busy steps in a row
+ *                 2-3 the explicit method's order raise (its measuring window and trial are
+ *                 forgotten by the saving and the restoring run alike)
  *       64    24  state machine state, solver, toleranceDefined, stopTimeDefined,
  *                 a-step-was-made, status of the last step (int32)
  *       88    40  t, rtol, startTime, stopTime, lastSuccessfulTime (double)
@@ -32,6 +33,15 @@
 #include "kf_rt.h"
 
 const char* kfrt_real_name(unsigned vr); /* kf_rt_common.c */
+
+/* the explicit method's order choice starts a new window: a trial in progress ends, keeping
+ * the order it tried */
+static void erk_window_forget(kf_inst* m) {
+  m->erk_n = 0;
+  m->erk_evals = 0;
+  m->erk_base = 0.0;
+  m->erk_hold = KF_ERK_WINDOW; /* the step size is forgotten too: its first guess says little */
+}
 
 #define KF_STATE_MAGIC "KFMUST\r\n"
 #define KF_STATE_VERSION 1u
@@ -100,8 +110,7 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put32(b, 48, kf_nz);
   put32(b, 52, kf_nc);
   put32(b, 56, (int32_t)m->type);
-  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0) | ((m->erk_raised & 3) << 2) |
-                ((m->erk_busy & 7) << 4));
+  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0) | ((m->erk_raised & 3) << 2));
   put32(b, 64, m->state);
   put32(b, 68, m->solver);
   put32(b, 72, m->tol_defined);
@@ -223,7 +232,7 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->new_inputs = (get32(b, 60) & 1) != 0;
   m->ark_stiff = (get32(b, 60) & 2) != 0;
   m->erk_raised = (get32(b, 60) >> 2) & 3;
-  m->erk_busy = (get32(b, 60) >> 4) & 7;
+  erk_window_forget(m);
   m->ark_h = 0.0;
   /* input derivatives are not part of a state: the importer sets them again */
   for (int i = 0; i < kf_ni; i++) m->in_d1[i] = m->in_d2[i] = m->in_t0[i] = 0.0;
@@ -283,6 +292,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
   m->cv_reinit = 1;
   m->cv_inputs_only = 0;
   m->ark_h = 0.0;
+  erk_window_forget(m);
   return fmi2OK;
 }
 

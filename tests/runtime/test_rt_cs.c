@@ -564,21 +564,27 @@ static void test_stiffness_detection(void) {
 }
 
 /* the explicit method's order rises while its communication steps keep needing several internal
- * steps (long steps: 0.5 s against a period of pi s), one order at a time up to 5, and only after
- * a run of such steps; with short steps (1 ms) it keeps its first order */
-static void test_order_raise(void) {
-  double e = stiff_run(2.0, 0.0, 1e-7, 0.5, 20);
-  printf("auto, 0.5 s steps, rtol 1e-7: error %.2e, %d order raises\n", e,
-         rt_log_count(&log_, "from now on"));
+ * steps (long steps: 0.5 s against a period of pi s), one order at a time up to 5, each kept
+ * because it cost fewer derivative evaluations than the one before; with short steps (1 ms) it
+ * keeps its first order */
+static void test_order_choice(void) {
+  double e = stiff_run(2.0, 0.0, 1e-7, 0.5, 60);
+  printf("auto, 0.5 s steps, rtol 1e-7: error %.2e, %d trials, %d kept\n", e,
+         rt_log_count(&log_, "trying order"), rt_log_count(&log_, "kept ("));
   CHECK(rt_log_has(&log_, "of order 2 took"));
-  CHECK(rt_log_has(&log_, "order 3 from now on"));
-  CHECK(rt_log_has(&log_, "order 5 from now on"));
-  CHECK(rt_log_count(&log_, "from now on") == 3);
+  CHECK(rt_log_has(&log_, "trying order 3"));
+  CHECK(rt_log_has(&log_, "trying order 5"));
+  CHECK(rt_log_count(&log_, "trying order") == 3);
+  CHECK(rt_log_count(&log_, "kept (") == 3);
+  CHECK(!rt_log_has(&log_, "back to order"));
   CHECK(e < 1e-5);
   e = stiff_run(2.0, 0.0, 1e-6, 0.001, 300);
-  printf("auto, 1 ms steps, rtol 1e-6: error %.2e, %d order raises\n", e,
-         rt_log_count(&log_, "from now on"));
-  CHECK(rt_log_count(&log_, "from now on") == 0);
+  printf("auto, 1 ms steps, rtol 1e-6: error %.2e, %d trials\n", e,
+         rt_log_count(&log_, "trying order"));
+  /* order 2 is cheapest here: a trial of order 3 (where order 2 looked busy) goes back */
+  CHECK(rt_log_count(&log_, "trying order") <= 1);
+  CHECK(rt_log_count(&log_, "trying order") == rt_log_count(&log_, "back to order 2"));
+  CHECK(!rt_log_has(&log_, "kept ("));
   CHECK(e < 1e-6);
 }
 
@@ -592,7 +598,7 @@ int main(void) {
   test_input_tolerance();
   test_input_derivatives();
   test_stiffness_detection();
-  test_order_raise();
+  test_order_choice();
   if (kf_nz > 0) test_events();
   test_reinit_policy();
   test_nonfinite();
