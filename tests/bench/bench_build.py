@@ -8,8 +8,10 @@
 - generation: `kanefmu eqs MODEL -o DIR` (read, formulate, emit model.c and the listing), and the
   generation_ms `kanefmu stats` reports (read and formulate only);
 - compile: CC points at a wrapper that runs the compiler under /usr/bin/time, so the compiler
-  invocation of the recipe is timed inside the very build it belongs to (same arguments, same
-  files, same machine state) instead of being re-created by hand; the FMU honours $CC;
+  invocations of the recipe (one per source, side by side, then the link: src/fmu/build.c) are
+  timed inside the very build they belong to (same arguments, same files, same machine state)
+  instead of being re-created by hand; the FMU honours $CC. Compile CPU is the sum over those
+  invocations; compile wall is the `compile` stage of `kanefmu build -v`;
 - the rest (writing the sources, modelDescription.xml, zipping, the rename): whole build minus
   generation minus compile, per run;
 - and, apart, the recipe's compile split into its files: each .c of the FMU's sources/ compiled
@@ -186,11 +188,17 @@ def main(argv=None) -> int:
             gen_c.append(c)
             _, _, p = timed([a.kanefmu, "stats", SATELLITE])
             stats_ms.append(json.loads(p.stdout.strip().splitlines()[-1])["generation_ms"])
-            w, c, _ = timed([a.kanefmu, "build", SATELLITE, "-o", fmu], env=env)
+            with open(cc_log) as f:
+                seen = len(f.read().splitlines())
+            w, c, p = timed([a.kanefmu, "build", SATELLITE, "-o", fmu, "-v"], env=env)
             total_w.append(w)
             total_c.append(c)
             with open(cc_log) as f:
-                cw, cu, cs = (float(x) for x in f.read().split()[-3:])
+                calls = [[float(x) for x in line.split()] for line in f.read().splitlines()[seen:]]
+            cu = sum(x[1] for x in calls)
+            cs = sum(x[2] for x in calls)
+            stage = [l for l in p.stderr.splitlines() if l.startswith("kanefmu: compile")]
+            cw = float(stage[-1].split()[-2]) / 1e3
             comp_w.append(cw)
             comp_c.append(cu + cs)
             rest_w.append(w - cw - gen_w[-1])
