@@ -14,13 +14,6 @@
 
 #include "model/internal.h"
 
-/* where an element's start tag is in the raw text: '<' and one past '>' */
-typedef struct {
-  size_t start, end;
-} elpos;
-
-
-
 static const char* attr_str(mdl_xreader* rd, xmlNode* el, const char* name, const char* def) {
   xmlChar* v = xmlGetProp(el, BAD_CAST name);
   if (!v) return def;
