@@ -464,44 +464,47 @@ static void place(conv* c, ujoint* j) {
     memcpy(L->C, ident, sizeof ident);
     return;
   }
-  /* revolute: the body's axis i is the joint axis; the others the joint frame's when possible */
-  double a[3];
-  mat_vec(a, Q, j->axis);
+  /* revolute: the body's axis i is the joint axis; the others the joint frame's when possible.
+   * F holds the body axes as columns in the joint frame, written exactly (a signed permutation,
+   * or built from the axis alone): the body axes in the parent's are Q F, and the link axes in
+   * the body's are F^T, not E^T Q, whose product leaves residues of 1e-17 where 0 and 1 belong
+   * (they would survive as operations in every body below). */
   int k = -1;
   for (int i = 0; i < 3; i++)
     if (fabs(j->axis[i]) == 1) k = i;
-  double e[3][3]; /* body axes as vectors in the parent body */
+  double f[3][3]; /* body axes (axis, axis + 1, axis + 2 mod 3) as vectors in the joint frame */
+  memset(f, 0, sizeof f);
   if (k >= 0) {
     double s = j->axis[k];
-    for (int r = 0; r < 3; r++) {
-      e[0][r] = s * Q[3 * r + k];
-      e[1][r] = Q[3 * r + (k + 1) % 3];
-      e[2][r] = s * Q[3 * r + (k + 2) % 3];
-    }
+    f[0][k] = s;
+    f[1][(k + 1) % 3] = 1;
+    f[2][(k + 2) % 3] = s;
     b->axis = k;
   } else {
     /* first axis along the joint axis; the second from the joint frame's axis least aligned */
+    const double* a = j->axis;
     int m = 0;
     for (int i = 1; i < 3; i++)
-      if (fabs(j->axis[i]) < fabs(j->axis[m])) m = i;
-    double w[3] = {Q[m], Q[3 + m], Q[6 + m]}, d = w[0] * a[0] + w[1] * a[1] + w[2] * a[2];
-    for (int r = 0; r < 3; r++) w[r] -= d * a[r];
+      if (fabs(a[i]) < fabs(a[m])) m = i;
+    double w[3] = {0, 0, 0};
+    w[m] = 1;
+    for (int r = 0; r < 3; r++) w[r] -= a[m] * a[r];
     double n = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     for (int r = 0; r < 3; r++) {
-      e[0][r] = a[r];
-      e[1][r] = w[r] / n;
+      f[0][r] = a[r];
+      f[1][r] = w[r] / n;
     }
-    e[2][0] = a[1] * e[1][2] - a[2] * e[1][1];
-    e[2][1] = a[2] * e[1][0] - a[0] * e[1][2];
-    e[2][2] = a[0] * e[1][1] - a[1] * e[1][0];
+    f[2][0] = a[1] * f[1][2] - a[2] * f[1][1];
+    f[2][1] = a[2] * f[1][0] - a[0] * f[1][2];
+    f[2][2] = a[0] * f[1][1] - a[1] * f[1][0];
     b->axis = 0;
   }
-  /* e[s] is body axis (axis + s) mod 3; E's columns are the body axes */
+  /* f[s] is body axis (axis + s) mod 3; E = Q F (columns: the body axes in the parent body) */
+  double F[9];
   for (int s = 0; s < 3; s++)
-    for (int r = 0; r < 3; r++) b->e[3 * r + (b->axis + s) % 3] = e[s][r];
-  double Et[9];
-  mat_t(Et, b->e);
-  mat_mul(L->C, Et, Q);
+    for (int r = 0; r < 3; r++) F[3 * r + (b->axis + s) % 3] = f[s][r];
+  mat_mul(b->e, Q, F);
+  mat_t(L->C, F);
 }
 
 static void place_children(conv* c, int li) {

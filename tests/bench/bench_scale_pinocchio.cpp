@@ -1,7 +1,9 @@
 // bench_scale_pinocchio: ns per pinocchio::aba on the n-link chain of models/chain/chain.py
-// (same joints, masses, mass centers and inertias), timed from C++ (bench_scale.py).
+// (same joints, masses, mass centers and inertias), timed from C++ (bench_scale_peers.py); built
+// with -DBENCH_URDF, on a model read by Pinocchio's URDF parser (bench_scale_tree.py).
 //
 //   ./bench_scale_pinocchio N CALLS QACC_STATE_OUT
+//   ./bench_scale_pinocchio_urdf ROBOT.urdf CALLS QACC_STATE_OUT
 //
 // State and output as bench_scale_mujoco.c: q = 0.3 sin(i+1), v = 0.5 cos(i+1), tau = 0.
 #include <chrono>
@@ -11,16 +13,16 @@
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/multibody.hpp>
+#ifdef BENCH_URDF
+#include <pinocchio/serialization.hpp>
+#endif
 
-int main(int argc, char** argv) {
-  if (argc < 4) return 2;
-  int n = std::atoi(argv[1]);
-  long calls = std::atol(argv[2]);
+#ifndef BENCH_URDF
+static void chain(pinocchio::Model& model, int n) {
   // parameters of chain.py
   const double m = 0.5, L = 0.3, cx = 0.02, cy = -0.015;
   Eigen::Matrix3d I;
   I << 0.004, 0.0001, -0.0002, 0.0001, 0.0042, 0.00015, -0.0002, 0.00015, 0.0006;
-  pinocchio::Model model;
   model.gravity.linear(Eigen::Vector3d(0, 0, -9.81));
   pinocchio::JointIndex parent = 0;
   for (int k = 1; k <= n; k++) {
@@ -32,6 +34,18 @@ int main(int argc, char** argv) {
     model.appendBodyToJoint(j, pinocchio::Inertia(m, c, I), pinocchio::SE3::Identity());
     parent = j;
   }
+}
+#endif
+
+int main(int argc, char** argv) {
+  if (argc < 4) return 2;
+  long calls = std::atol(argv[2]);
+  pinocchio::Model model;
+#ifdef BENCH_URDF
+  model.loadFromBinary(argv[1]);  // written by pinocchio.buildModelFromUrdf(...).saveToBinary
+#else
+  chain(model, std::atoi(argv[1]));
+#endif
   pinocchio::Data data(model);
   Eigen::VectorXd q(model.nq), v(model.nv), tau = Eigen::VectorXd::Zero(model.nv);
   for (int i = 0; i < model.nq; i++) q[i] = 0.3 * std::sin(i + 1.0);

@@ -89,6 +89,40 @@ static void test_rpy_rounding(void) {
   free(raw);
 }
 
+/* below a body whose axes are turned (an rpy origin, an axis off the joint frame's), a child on
+ * the joint frame's own axis keeps exact unit vectors: no residues of 1e-17 in place of 0 and 1
+ * (they survived as operations in every body below) */
+static const char* TURNED =
+    "<?xml version=\"1.0\"?>\n"
+    "<robot name=\"turned\">\n"
+    "  <link name=\"base\"/>\n"
+    "  <link name=\"a\"><inertial><mass value=\"1\"/>"
+    "<inertia ixx=\"0.1\" iyy=\"0.1\" izz=\"0.1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n"
+    "  <link name=\"b\"><inertial><mass value=\"1\"/>"
+    "<inertia ixx=\"0.1\" iyy=\"0.1\" izz=\"0.1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n"
+    "  <link name=\"c\"><inertial><mass value=\"1\"/>"
+    "<inertia ixx=\"0.1\" iyy=\"0.1\" izz=\"0.1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>\n"
+    "  <joint name=\"ja\" type=\"revolute\"><origin xyz=\"0 0.1 0\" rpy=\"0.3 0.12 -0.7\"/>"
+    "<parent link=\"base\"/><child link=\"a\"/><axis xyz=\"0 -0.28 0.96\"/></joint>\n"
+    "  <joint name=\"jb\" type=\"revolute\"><origin xyz=\"0.01 0 -0.07\"/>"
+    "<parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 1 0\"/></joint>\n"
+    "  <joint name=\"jc\" type=\"revolute\"><origin xyz=\"0 0 -0.4\" rpy=\"0.25 0 0\"/>"
+    "<parent link=\"b\"/><child link=\"c\"/><axis xyz=\"0 0 1\"/></joint>\n"
+    "</robot>\n";
+
+static void test_turned_frames_leave_no_residues(void) {
+  char* t = converted(TURNED, NULL);
+  /* a's first axis is its joint axis; b turns about the joint frame's y, which is a's frame turned
+   * (-0.28, 0.96 in a's axes, exact); c's joint frame is b's turned about x by 0.25 */
+  CHECK(t && strstr(t, "<rotation dofs=\"jb\" axes=\"2\" rot=\"-0.28*a.x + 0.96*a.z\" "
+                       "ref=\"0.96*a.x + 0.28*a.z\"/>"));
+  CHECK(t && strstr(t, "joint=\"0.0, 0.0, -0.4\""));
+  CHECK(t && strstr(t, "<rotation dofs=\"jc\" axes=\"3\" rot=\"-0.24740395925452294*b.y + "
+                       "0.9689124217106447*b.z\" ref=\"b.x\"/>"));
+  CHECK(t && !strstr(t, "e-17") && !strstr(t, "e-18") && !strstr(t, "e-35"));
+  free(t);
+}
+
 static void test_options(void) {
   mdl_urdf_options o = {0};
   o.gravity_set = 1;
@@ -108,6 +142,7 @@ static void test_options(void) {
 int main(void) {
   test_what_a_robot_becomes();
   test_rpy_rounding();
+  test_turned_frames_leave_no_residues();
   test_options();
   CHECK_DONE();
 }
