@@ -503,6 +503,45 @@ static sym_expr* make_pow(sym_ctx* ctx, sym_expr* base, double ex) {
   return sym_intern_node(ctx, SYM_POW, 0, 0.0, 2, args, 0);
 }
 
+/* an intermediate standing for constants times one other factor (P2*q_E) */
+static int scaled_interm(const sym_expr* e) {
+  if (e->kind != SYM_SYMBOL || e->fn != SYM_INTERM || !e->def || e->def->kind != SYM_MUL) return 0;
+  int other = 0;
+  for (uint32_t k = 0; k < e->def->n; k++) {
+    const sym_expr* a = e->def->args[k];
+    if (a->flags & SYM_F_CONST) continue;
+    if (++other > 1 || a->kind != SYM_SYMBOL || a->fn == SYM_INTERM) return 0;
+  }
+  return 1;
+}
+
+/* constants times such an intermediate: its definition in its place, so that the constants
+ * meet (mF*Z82 and P2*Z149, with Z82 = P2*q_E and Z149 = mF*q_E, are both P*q_E, and cancel
+ * where they should) at the same cost, one multiply */
+static sym_expr* const_times_scaled(sym_ctx* ctx, int n, sym_expr* const* fs) {
+  int at = -1;
+  for (int i = 0; i < n; i++) {
+    const sym_expr* e = fs[i];
+    if (e->kind == SYM_NUM || (e->flags & SYM_F_CONST)) continue;
+    if (e->kind == SYM_MUL) {
+      for (uint32_t k = 0; k < e->n; k++)
+        if (!(e->args[k]->flags & SYM_F_CONST)) {
+          if (at >= 0 || !scaled_interm(e->args[k])) return NULL;
+          at = n; /* inside a product: handled below only when it is alone */
+        }
+      if (at == n) return NULL;
+      continue;
+    }
+    if (at >= 0 || !scaled_interm(e)) return NULL;
+    at = i;
+  }
+  if (at < 0 || at == n) return NULL;
+  sym_expr* f[8];
+  if (n > 8) return NULL;
+  for (int i = 0; i < n; i++) f[i] = i == at ? fs[i]->def : fs[i];
+  return sym_muln(ctx, n, f);
+}
+
 sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
   size_t cap = 0;
   double coef = 1.0;
@@ -510,6 +549,10 @@ sym_expr* sym_muln(sym_ctx* ctx, int n, sym_expr* const* fs) {
     if (sym_is_nan(fs[i])) return ctx->nan;
     if (sym_is_zero(fs[i])) return ctx->zero;
     cap += fs[i]->kind == SYM_MUL ? fs[i]->n : 1;
+  }
+  if (n >= 2) {
+    sym_expr* r = const_times_scaled(ctx, n, fs);
+    if (r) return r;
   }
   factor_pair* fp = malloc((cap ? cap : 1) * sizeof *fp);
   if (!fp) return sym_fail(ctx, base_oom_message());

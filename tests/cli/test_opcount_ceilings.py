@@ -19,7 +19,7 @@ MODELS = Path(__file__).resolve().parents[2] / "models"
 # model file stem: (adds, multiplies + divides + function calls) as generated today
 CEILINGS = {
     "satellite": (508, 733),
-    "satellite_small": (433, 567),
+    "satellite_small": (423, 561),
     "car": (386, 537),
     "chain10": (2761, 3201),
     "double_pendulum_3d": (76, 107),

@@ -102,6 +102,17 @@ int main(void) {
   CHECK_NEAR(sym_eval(c, pc, &env), 15.0, 1e-15);
   CHECK_NEAR(sym_eval(c, z1, &env), cos(0.3) * -1.2, 1e-15);
   CHECK(sym_expand_interm(c, sym_add(c, z1, x)) == sym_add(c, e, x));
+  /* constants times an intermediate standing for constants times a symbol: the constants meet,
+   * so m*«n x» and n*«m x» are the same product and cancel */
+  sym_expr* pn = sym_symbol(c, SYM_PARAM, 1, "n");
+  sym_expr* nx = sym_interm(c, sym_mul(c, pn, x));
+  sym_expr* mx = sym_interm(c, sym_mul(c, p, x));
+  CHECK(nx->fn == SYM_INTERM && mx->fn == SYM_INTERM);
+  CHECK(sym_mul(c, p, nx) == sym_mul(c, pn, mx));
+  CHECK(sym_is_zero(sym_sub(c, sym_mul(c, p, nx), sym_mul(c, pn, mx))));
+  /* ... but not for an intermediate standing for constants times another intermediate */
+  sym_expr* nz = sym_interm(c, sym_mul(c, pn, z1));
+  CHECK(sym_mul(c, p, nz) != sym_mul(c, pn, sym_mul(c, p, z1)));
 
   /* if(): folded for numeric conditions */
   CHECK(sym_if(c, SYM_REL_GT, sym_num(c, 1), x, y) == x);
