@@ -281,7 +281,7 @@ static int cmd_stats(const args* a) {
          m->name, m->nbodies, s->n, c.adds, c.muls, c.divs, c.funs, c.assigns,
          c.muls + c.divs + c.funs, s->nzeros, s->fill, mb_formulation_names[s->formulation]);
   /* the counts of both formulations (null: not formed), whichever was chosen */
-  for (int f = 0; f < 2; f++) {
+  for (int f = 0; f < MB_NFORMS; f++) {
     const sym_opcount* o = &s->ops[f];
     if (s->formed[f])
       printf("\"%s\": {\"adds\": %ld, \"muls_divs_funs\": %ld}, ", mb_formulation_names[f],

@@ -298,6 +298,10 @@ static void derivative_sections(base_buf* out, const base_buf* body, const mb_sy
                   "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
     for (int i = 0; i < s->n; i++) base_buf_printf(out, " %d", s->order[i] + 1);
     base_buf_puts(out, ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
+  } else if (s->formulation == MB_FORM_MIXED) {
+    base_buf_puts(out,
+                  "  /* dynamical equations (Step 3): each subtree under N by Kane's mass matrix or by\n"
+                  "   * the articulated-body algorithm, the leaner mix (equations.txt names which) */\n");
   } else {
     base_buf_puts(out,
                   "  /* dynamical equations (Step 3) by the articulated-body algorithm: articulated\n"

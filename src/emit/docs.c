@@ -162,7 +162,7 @@ static void formulation(base_buf* out, const mb_system* s) {
   static const char* const fhead[] = {"formulation", "adds", "multiplies + divides + calls",
                                       "chosen", NULL};
   header_row(out, fhead);
-  for (int f = 0; f < 2; f++) {
+  for (int f = 0; f < MB_NFORMS; f++) {
     if (!s->formed[f]) continue;
     base_buf_puts(out, "<tr>");
     cell(out, mb_formulation_names[f]);

@@ -737,9 +737,69 @@ static void solve(mb_work* w) {
 }
 
 /* ---- the formulation: both formed, the leaner (or the one asked for) chosen ---- */
-const char* const mb_formulation_names[2] = {"kane", "recursive"};
+const char* const mb_formulation_names[MB_NFORMS] = {"kane", "recursive", "mixed"};
 
 static long total_ops(sym_opcount c) { return c.adds + c.muls + c.divs + c.funs; }
+
+/* the subtrees under N (at most MIX_MAX_SUBTREES): every assignment of the two formulations to
+ * them is counted, and the leanest, when leaner than `best` (a pure one), becomes the mixed
+ * formulation; returns whether it did */
+#define MIX_MAX_SUBTREES 6
+static int mix(mb_work* w, int best) {
+  mb_system* sys = w->sys;
+  const mdl_model* m = w->m;
+  int n = sys->n, nb = m->nbodies, nroots = 0;
+  int* root = malloc((size_t)(nb ? nb : 1) * sizeof *root); /* per body: its subtree's index */
+  sym_expr** d = malloc((size_t)(2 * n + 1) * sizeof *d);
+  if (!root || !d) {
+    free(root);
+    free(d);
+    oom(w);
+    return 0;
+  }
+  for (int b = 0; b < nb; b++) /* parents come before their children */
+    root[b] = m->bodies[b].parent < 0 ? nroots++ : root[m->bodies[b].parent];
+  long best_total = total_ops(sys->ops[best]);
+  unsigned best_set = 0;
+  sym_opcount best_ops = {0};
+  if (nroots >= 2 && nroots <= MIX_MAX_SUBTREES) {
+    /* bit r of `set`: subtree r by Kane's; 0 and all ones are the pure formulations */
+    for (unsigned set = 1; set + 1 < (1u << nroots) && !failed(w); set++) {
+      memcpy(d, sys->qdot, (size_t)n * sizeof *d);
+      for (int i = 0; i < n; i++) {
+        int f = (set >> root[m->dofs[i].body]) & 1 ? MB_FORM_KANE : MB_FORM_RECURSIVE;
+        d[n + i] = sys->udot_of[f][i];
+      }
+      sym_hoist_consts(CTX, 2 * n, d, d);
+      sym_opcount c = sym_count(CTX, 2 * n, d);
+      if (total_ops(c) < best_total) {
+        best_total = total_ops(c);
+        best_set = set;
+        best_ops = c;
+      }
+    }
+  }
+  int mixed = best_set != 0 && !failed(w);
+  if (mixed) {
+    sys->udot_of[MB_FORM_MIXED] = base_arena_alloc(&sys->arena, (size_t)n * sizeof *sys->udot);
+    sys->subtree_form = base_arena_alloc(&sys->arena, (size_t)nb * sizeof *sys->subtree_form);
+    if (!sys->udot_of[MB_FORM_MIXED] || !sys->subtree_form) {
+      oom(w);
+      mixed = 0;
+    }
+  }
+  if (mixed) {
+    for (int b = 0; b < nb; b++)
+      sys->subtree_form[b] = (best_set >> root[b]) & 1 ? MB_FORM_KANE : MB_FORM_RECURSIVE;
+    for (int i = 0; i < n; i++)
+      sys->udot_of[MB_FORM_MIXED][i] = sys->udot_of[sys->subtree_form[m->dofs[i].body]][i];
+    sys->ops[MB_FORM_MIXED] = best_ops;
+    sys->formed[MB_FORM_MIXED] = 1;
+  }
+  free(root);
+  free(d);
+  return mixed;
+}
 
 static void choose(mb_work* w) {
   mb_system* sys = w->sys;
@@ -795,6 +855,8 @@ static void choose(mb_work* w) {
                       total_ops(sys->ops[MB_FORM_RECURSIVE]) < total_ops(sys->ops[MB_FORM_KANE]))
                  ? MB_FORM_RECURSIVE
                  : MB_FORM_KANE;
+  if (forced < 0 && sys->formed[MB_FORM_KANE] && sys->formed[MB_FORM_RECURSIVE] && mix(w, best))
+    best = MB_FORM_MIXED;
   sys->formulation = forced >= 0 ? (mb_formulation)forced : (mb_formulation)best;
   memcpy(sys->udot, sys->udot_of[sys->formulation], (size_t)n * sizeof *sys->udot);
 }

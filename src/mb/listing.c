@@ -54,10 +54,11 @@ void mb_listing(base_buf* b, const mb_system* s) {
     line(b, lhs, s->qdot[i]);
   }
   base_buf_puts(b, "\ndynamical equations (Step 3)\n");
-  for (int f = 0; f < 2; f++) {
+  for (int f = 0; f < MB_NFORMS; f++) {
     if (!s->formed[f]) {
-      base_buf_printf(b, "  %s: not formed (more than %d speeds)\n", mb_formulation_names[f],
-                      MB_KANE_MAX_DOF);
+      if (f != MB_FORM_MIXED)
+        base_buf_printf(b, "  %s: not formed (more than %d speeds)\n", mb_formulation_names[f],
+                        MB_KANE_MAX_DOF);
       continue;
     }
     const sym_opcount* c = &s->ops[f];
@@ -65,9 +66,17 @@ void mb_listing(base_buf* b, const mb_system* s) {
                     mb_formulation_names[f], c->adds, c->muls + c->divs + c->funs,
                     s->formulation == (mb_formulation)f ? ", chosen" : "");
   }
-  base_buf_puts(b, s->formulation == MB_FORM_RECURSIVE
-                       ? "  u' by the articulated-body algorithm (recursive.c)\n"
-                       : "  u' from Kane's mass matrix and force array by LDL^T\n");
+  if (s->formulation == MB_FORM_MIXED) {
+    base_buf_puts(b, "  u' of each subtree under N by the formulation named at its first body:");
+    for (int i = 0; i < s->nbodies; i++)
+      if (s->bodies[i].parent < 0)
+        base_buf_printf(b, " %s %s", s->bodies[i].name, mb_formulation_names[s->subtree_form[i]]);
+    base_buf_puts(b, "\n");
+  } else {
+    base_buf_puts(b, s->formulation == MB_FORM_RECURSIVE
+                         ? "  u' by the articulated-body algorithm (recursive.c)\n"
+                         : "  u' from Kane's mass matrix and force array by LDL^T\n");
+  }
   for (int i = 0; i < s->n; i++) {
     snprintf(lhs, sizeof lhs, "%s'", s->u[i]->name);
     line(b, lhs, s->udot[i]);

@@ -21,9 +21,11 @@ typedef enum { MB_TR_NONRECURSIVE, MB_TR_FIXED, MB_TR_RECURSIVE } mb_trans_cat;
 typedef enum { MB_ROT_NONRECURSIVE, MB_ROT_ROTOR, MB_ROT_RECURSIVE, MB_ROT_NONE } mb_rot_cat;
 
 /* how u' is obtained: Kane's mass matrix and a symbolic LDL^T solve, or the articulated-body
- * algorithm (recursive.c), Order(n). Both start from the same speeds, kinematics and loads. */
-typedef enum { MB_FORM_KANE, MB_FORM_RECURSIVE } mb_formulation;
-extern const char* const mb_formulation_names[2]; /* "kane", "recursive" */
+ * algorithm (recursive.c), Order(n). Both start from the same speeds, kinematics and loads.
+ * Mixed: where bodies hang from N in several subtrees, each subtree's u' from the formulation
+ * that makes the whole leaner (both give the same u', so any mix is exact). */
+typedef enum { MB_FORM_KANE, MB_FORM_RECURSIVE, MB_FORM_MIXED, MB_NFORMS } mb_formulation;
+extern const char* const mb_formulation_names[MB_NFORMS]; /* "kane", "recursive", "mixed" */
 /* above this many speeds the Kane formulation is formed only when forced */
 #define MB_KANE_MAX_DOF 40
 
@@ -49,9 +51,10 @@ typedef struct {
   sym_expr** f;          /* n: force array */
   sym_expr** udot;       /* n: u' of the chosen formulation */
   mb_formulation formulation; /* the chosen one */
-  int formed[2];         /* which formulations were formed (indexed by mb_formulation) */
-  sym_expr** udot_of[2]; /* u' of each formulation formed */
-  sym_opcount ops[2];    /* operations of (q', u') of each formulation formed, as the tape counts */
+  int formed[MB_NFORMS];         /* which formulations were formed (indexed by mb_formulation) */
+  sym_expr** udot_of[MB_NFORMS]; /* u' of each formulation formed */
+  sym_opcount ops[MB_NFORMS]; /* operations of (q', u') of each formulation formed, as the tape counts */
+  int* subtree_form;     /* mixed: per body, the formulation of its subtree under N */
   int* order;            /* elimination order used for the factorisation */
   sym_expr** L;          /* n*n unit lower factor in the permuted order, L[i*n + k] for k < i */
   sym_expr** invD;       /* n reciprocals of the pivots */

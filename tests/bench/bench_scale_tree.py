@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """ns per derivative of a branched tree, the humanoid-like 30-body tree of
-tests/formalism/humanoid_tree.py: kanefmu's kf_derivatives (the chosen formulation and the other,
-forced) beside MuJoCo's mj_forward and Pinocchio's aba, all timed from C/C++ in one run.
+tests/formalism/humanoid_tree.py: kanefmu's kf_derivatives (the chosen formulation, a mix per
+subtree, and the two pure ones, forced) beside MuJoCo's mj_forward and Pinocchio's aba, all timed from C/C++ in one run.
 
     .venv/bin/python tests/bench/bench_scale_tree.py [--kanefmu build/src/kanefmu] [--rounds 3]
 
@@ -55,8 +55,8 @@ def stats(kanefmu, path):
     return json.loads(r.stdout)
 
 
-def kanefmu_harness(kanefmu, urdf, tmp, formulation):
-    env = dict(os.environ, KANEFMU_FORMULATION=formulation)
+def kanefmu_harness(kanefmu, urdf, tmp, formulation, force):
+    env = dict(os.environ, KANEFMU_FORMULATION=formulation if force else "auto")
     d = os.path.join(tmp, f"eqs_{formulation}")
     subprocess.run([kanefmu, "eqs", urdf, "-o", d], capture_output=True, check=True, env=env)
     kb = os.path.join(d, "kb")
@@ -126,17 +126,18 @@ def main(argv=None) -> int:
         s = stats(a.kanefmu, urdf)
         n = s["dof"]
         out["stats"] = {k: s[k] for k in ("bodies", "dof", "formulation", "adds",
-                                          "muls_divs_funs", "kane", "recursive",
+                                          "muls_divs_funs", "kane", "recursive", "mixed",
                                           "mass_matrix_zeros")}
         chosen = s["formulation"]
-        other = "kane" if chosen == "recursive" else "recursive"
-        print(f"ops: kane {s['kane']['adds']} adds / {s['kane']['muls_divs_funs']} mul+div+fun, "
-              f"recursive {s['recursive']['adds']} / {s['recursive']['muls_divs_funs']}; "
-              f"chosen: {chosen}", flush=True)
+        forms = [chosen] + [f for f in ("kane", "recursive") if f != chosen]
+        print("ops: " + ", ".join(f"{f} {s[f]['adds']} adds / {s[f]['muls_divs_funs']} mul+div+fun"
+                                  for f in ("kane", "recursive", "mixed") if s.get(f))
+              + f"; chosen: {chosen}", flush=True)
         kb, lib = {}, {}
-        for f in (chosen, other):
-            kb[f], lib[f] = kanefmu_harness(a.kanefmu, urdf, tmp, f)
-        out["u_dot_difference_random_states"] = check_agreement(lib[chosen], mjx, urdf, n)
+        for f in forms:
+            kb[f], lib[f] = kanefmu_harness(a.kanefmu, urdf, tmp, f, f != chosen)
+        out["u_dot_difference_random_states"] = {f: check_agreement(lib[f], mjx, urdf, n)
+                                                 for f in forms}
         print(f"u' at 20 random states, max |difference| from kanefmu's: "
               f"{out['u_dot_difference_random_states']}", flush=True)
         mjb = os.path.join(tmp, "mjb")
@@ -155,40 +156,38 @@ def main(argv=None) -> int:
                         "-lboost_serialization", f"-Wl,-rpath,{os.path.join(prefix, 'lib')}"],
                        check=True)
         files = {k: os.path.join(tmp, f"{k}.txt") for k in ("kf", "mj", "pin")}
-        cmds = {chosen: lambda c, o: [kb[chosen], str(c), o],
-                other: lambda c, o: [kb[other], str(c)],
-                "mujoco": lambda c, o: [mjb, mjx, str(c), o],
-                "pinocchio": lambda c, o: [pinb, pinm, str(c), o]}
-        keys = {chosen: "ns_per_derivative", other: "ns_per_derivative",
-                "mujoco": "ns_per_forward", "pinocchio": "ns_per_aba"}
-        outs = {chosen: files["kf"], other: None, "mujoco": files["mj"], "pinocchio": files["pin"]}
+        cmds = {f: (lambda f: lambda c, o: [kb[f], str(c)] + ([o] if o else []))(f) for f in forms}
+        cmds["mujoco"] = lambda c, o: [mjb, mjx, str(c), o]
+        cmds["pinocchio"] = lambda c, o: [pinb, pinm, str(c), o]
+        keys = dict({f: "ns_per_derivative" for f in forms}, mujoco="ns_per_forward",
+                    pinocchio="ns_per_aba")
+        outs = dict({f: None for f in forms}, mujoco=files["mj"], pinocchio=files["pin"])
+        outs[chosen] = files["kf"]
+        harnesses = forms + ["mujoco", "pinocchio"]
         rounds = []
         for r in range(a.rounds):
             row = {}
-            for h in (chosen, other, "mujoco", "pinocchio"):
+            for h in harnesses:
                 row[h] = timed(cmds[h], keys[h], outs[h])
             row["load"] = loadavg()
             rounds.append(row)
-            print(f"round {r + 1}: kanefmu {chosen} {row[chosen]:.0f} ns ({other} "
-                  f"{row[other]:.0f}), mj_forward {row['mujoco']:.0f} ns, aba "
-                  f"{row['pinocchio']:.0f} ns (load {row['load']})", flush=True)
+            print(f"round {r + 1}: " + ", ".join(f"{h} {row[h]:.0f} ns" for h in harnesses)
+                  + f" (load {row['load']})", flush=True)
         u = {k: np.loadtxt(v, ndmin=1) for k, v in files.items()}
         diff = {"mujoco": float(np.max(np.abs(u["mj"] - u["kf"]))),
                 "pinocchio": float(np.max(np.abs(u["pin"] - u["kf"])))}
         if max(diff.values()) > TOL:
             sys.exit(f"the harnesses' u' differ from kanefmu's: {diff}")
-    best = {h: min(r[h] for r in rounds) for h in (chosen, other, "mujoco", "pinocchio")}
+    best = {h: min(r[h] for r in rounds) for h in harnesses}
     out.update({"rounds": rounds, "best_ns": best, "chosen": chosen,
                 "u_dot_difference_harness_state": diff,
-                "ratio_mujoco": round(best["mujoco"] / best[chosen], 3),
-                "ratio_pinocchio": round(best["pinocchio"] / best[chosen], 3),
-                "ratio_mujoco_other": round(best["mujoco"] / best[other], 3),
-                "ratio_pinocchio_other": round(best["pinocchio"] / best[other], 3),
+                "ratios": {f: {"mujoco": round(best["mujoco"] / best[f], 3),
+                               "pinocchio": round(best["pinocchio"] / best[f], 3)} for f in forms},
                 "load_after": loadavg()})
-    print(f"best: kanefmu ({chosen}) {best[chosen]:.0f} ns, {other} {best[other]:.0f} ns; "
-          f"mj_forward {best['mujoco']:.0f} ns ({out['ratio_mujoco']:.2f}x kanefmu's), aba "
-          f"{best['pinocchio']:.0f} ns ({out['ratio_pinocchio']:.2f}x); u' differences at the "
-          f"harness state {diff['mujoco']:.1e} / {diff['pinocchio']:.1e}", flush=True)
+    print("best: " + ", ".join(f"kanefmu {f} {best[f]:.0f} ns" for f in forms)
+          + f"; mj_forward {best['mujoco']:.0f} ns, aba {best['pinocchio']:.0f} ns; ratios "
+          f"{out['ratios']}; u' differences at the harness state {diff['mujoco']:.1e} / "
+          f"{diff['pinocchio']:.1e}", flush=True)
     os.makedirs(RESULTS, exist_ok=True)
     with open(os.path.join(RESULTS, "scale_tree.json"), "w") as f:
         json.dump(out, f, indent=1)

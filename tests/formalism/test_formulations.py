@@ -100,6 +100,7 @@ def test_stats_report_both_and_choose_the_leaner(name, kanefmu):
     s = stats(kanefmu, ALL[name])
     k, r = s["kane"], s["recursive"]
     assert k is not None and r is not None
+    assert s["mixed"] is None  # one subtree under N: nothing to mix
     want = "recursive" if _total(r) < _total(k) else "kane"
     assert s["formulation"] == want
     assert (s["adds"], s["muls_divs_funs"]) == (s[want]["adds"], s[want]["muls_divs_funs"])
@@ -107,6 +108,31 @@ def test_stats_report_both_and_choose_the_leaner(name, kanefmu):
         forced = stats(kanefmu, ALL[name], f)
         assert forced["formulation"] == f
         assert (forced["adds"], forced["muls_divs_funs"]) == (s[f]["adds"], s[f]["muls_divs_funs"])
+
+
+def test_mixed_on_the_humanoid_tree(kanefmu, tmp_path):
+    """Three subtrees hang from the fixed pelvis of humanoid_tree.py: the generator counts every
+    assignment of the two formulations to them and takes the leanest mix (Kane's for the legs)
+    when it beats both; KANEFMU_FORMULATION still forces a pure one. (Its derivatives are
+    checked in test_humanoid_tree.py.)"""
+    import humanoid_tree
+
+    path = tmp_path / "humanoid30.urdf"
+    path.write_text(humanoid_tree.urdf())
+    s = stats(kanefmu, path)
+    assert s["formulation"] == "mixed"
+    x = s["mixed"]
+    assert _total(x) < min(_total(s["kane"]), _total(s["recursive"])), s
+    assert (s["adds"], s["muls_divs_funs"]) == (x["adds"], x["muls_divs_funs"])
+    for f in ("kane", "recursive"):
+        forced = stats(kanefmu, path, f)
+        assert forced["formulation"] == f and forced["mixed"] is None
+    r = subprocess.run([str(kanefmu), "eqs", str(path), "-o", str(tmp_path / "e")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    listing = (tmp_path / "e" / "equations.txt").read_text()
+    assert ("by the formulation named at its first body: l_hip_yaw kane r_hip_yaw kane "
+            "waist_yaw recursive") in listing
 
 
 def test_choice_on_chains(kanefmu, tmp_path):

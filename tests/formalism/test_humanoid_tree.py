@@ -1,5 +1,6 @@
 """The branched 30-body tree of the scale benchmark (humanoid_tree.py, bench_scale_tree.py)
-against the independent reference, with each formulation of u'.
+against the independent reference, with each formulation of u' and with the generator's choice
+(the mixed one: Kane's for the legs, the articulated-body algorithm for the upper body).
 
 kanefmu reads the URDF and writes the model it converted it to (`kanefmu eqs` -> model.xml);
 the numpy reference of tests/ref derives that model on its own, and Pinocchio's aba reads the
@@ -39,7 +40,7 @@ def test_the_tree_is_what_the_benchmark_says(urdf):
     assert humanoid_tree.urdf() == text  # deterministic
 
 
-@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("formulation", FORMULATIONS + (None,), ids=lambda f: f or "chosen")
 def test_humanoid_tree_against_the_reference(formulation, urdf, kanefmu, tmp_path):
     with formulation_env(formulation):
         c = generated.generate(urdf, kanefmu, tmp_path / "gen")
@@ -74,5 +75,5 @@ def test_humanoid_tree_against_the_reference(formulation, urdf, kanefmu, tmp_pat
             ep = float(np.max(np.abs(d_gen[30:] - a) / np.maximum(1.0, np.abs(a))))
             worst_pin = max(worst_pin, ep)
             assert ep <= TOL, f"state {k}: u' differs from Pinocchio's by {ep:.3g}"
-    print(f"{formulation}: worst relative difference {worst:.2e} (reference), "
+    print(f"{formulation or 'chosen'}: worst relative difference {worst:.2e} (reference), "
           f"{worst_pin:.2e} (Pinocchio)")
