@@ -11,6 +11,8 @@ articulated-body algorithm (recursive.c), and the choice between them.
   operations (adds + multiplies + divides + functions), whose counts are the reported totals;
   KANEFMU_FORMULATION forces either; past MB_KANE_MAX_DOF speeds Kane's is not formed unless
   forced; an unknown value is an error.
+- Where several subtrees hang from N (the humanoid tree of humanoid_tree.py), a mix of the two
+  per subtree is kept when it is leaner than both (`mixed`, none for the shipped models).
 """
 
 import json
