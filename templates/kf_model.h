@@ -8,7 +8,8 @@
  *
  *   [ states x (nx) | derivatives dx (nx) | parameters p (np) | inputs in (ni) | outputs y (ny) ]
  *
- * with x = (q_1..q_n, u_1..u_n). kf_vr_* below give the offsets. The runtime adds its own
+ * with x = (q_1..q_nq, u_1..u_n): nq = n unless a joint has Euler parameters (four coordinates
+ * for its three speeds). kf_vr_* below give the offsets. The runtime adds its own
  * settings after the model's reals (KF_VR_MAX_STEP) and as Integer value references (KF_IVR_*).
  * kf_x_nominal are the states' nominals as modelDescription.xml gives them (absolute tolerance
  * = rtol times the nominal); kf_default_tolerance is the DefaultExperiment tolerance.
@@ -55,6 +56,17 @@ void kf_outputs(double t, const double* x, const double* p, const double* c, con
                 double* y /* ny */);
 void kf_event_indicators(double t, const double* x, const double* p, const double* c,
                          const double* in, double* z /* nz */);
+
+/* checks of the state after each completed step (fmi2DoStep, fmi2CompletedIntegratorStep):
+ * kf_project moves x back where it has drifted from the states' manifold by more than tol (e.g.
+ * Euler parameters to unit norm) and returns 1 when it changed x (an integrator restarts then);
+ * kf_margins gives kf_nm margins in [0, 1] to attitudes where the coordinates are singular: while
+ * margin i is below kf_margin_low the runtime has logged kf_margin_what[i], once per entry */
+extern const int kf_nm;
+extern const double kf_margin_low;
+extern const char* const kf_margin_what[]; /* nm */
+int kf_project(double* x, double tol);
+void kf_margins(const double* x, double* margin /* nm */);
 
 /* Jacobians of the derivatives and of the outputs with respect to the states and the inputs,
  * dense, column-major (entry (i, j) at [i + rows*j]) */

@@ -83,6 +83,8 @@ typedef struct kf_inst {
   double* y_fd;  /* 2 ny: scratch of fmi2GetRealOutputDerivatives */
   double* rk_work; /* 4 nx: scratch of the runtime's own Runge-Kutta loop (kf_rt_cs.c) */
   double* z;     /* kf_nz event indicators, a cache */
+  double* margin;     /* kf_nm margins to singular attitudes (kf_margins), scratch */
+  unsigned char* margin_near; /* kf_nm: margin i is below kf_margin_low and was logged */
   int solver;    /* KF_IVR_SOLVER */
 
   /* what is stale: derived constants after a parameter change; the caches after any change
@@ -172,6 +174,9 @@ int kfrt_all_finite(const double* v, int n, int* first_bad);
 /* the relative tolerance when the importer sets none: the model's DefaultExperiment tolerance
  * (KF_DEFAULT_TOLERANCE should it be out of (0, 1)) */
 double kfrt_default_tolerance(void);
+/* after a completed step at m->t: a warning for each margin to a singular attitude that has
+ * fallen below kf_margin_low since it was last above 1.5 kf_margin_low */
+void kfrt_check_margins(kf_inst* m, const char* fn);
 /* start values into the Real array (Instantiate and Reset) */
 void kfrt_set_start_values(kf_inst* m);
 

@@ -118,6 +118,21 @@ int kfrt_all_finite(const double* v, int n, int* first_bad) {
   return 1;
 }
 
+void kfrt_check_margins(kf_inst* m, const char* fn) {
+  if (kf_nm == 0) return;
+  kf_margins(m->x, m->margin);
+  for (int i = 0; i < kf_nm; i++) {
+    const double g = m->margin[i];
+    if (g < kf_margin_low && !m->margin_near[i]) {
+      m->margin_near[i] = 1;
+      kfrt_log(m, fmi2Warning, KF_LOG_STATUS_WARNING, "%s: at t = %.17g %s (margin %.3g)", fn,
+               m->t, kf_margin_what[i], g);
+    } else if (g >= 1.5 * kf_margin_low) {
+      m->margin_near[i] = 0; /* out of the margin, with some room: the next entry warns again */
+    }
+  }
+}
+
 void kfrt_touch(kf_inst* m) { m->dx_ok = m->y_ok = m->z_ok = 0; }
 
 int kfrt_constants(kf_inst* m, const char* fn) {
@@ -207,6 +222,7 @@ void kfrt_set_start_values(kf_inst* m) {
   m->stop_time = 0.0;
   m->c_dirty = 1;
   kfrt_touch(m);
+  for (int i = 0; i < kf_nm; i++) m->margin_near[i] = 0;
   m->cv_reinit = 1;
   m->cv_inputs_only = 0;
   m->cv_maxstep_dirty = 1;
@@ -233,6 +249,8 @@ static void free_instance(kf_inst* m) {
   kfrt_free(m, m->dfdx);
   kfrt_free(m, m->jac_cache);
   kfrt_free(m, m->z);
+  kfrt_free(m, m->margin);
+  kfrt_free(m, m->margin_near);
   kfrt_free(m, m->c);
   kfrt_free(m, m->r);
   kfrt_free(m, m->name);
@@ -306,8 +324,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   m->dydin = (double*)kfrt_alloc(m, ny * ni, sizeof(double));
   m->x_step = (double*)kfrt_alloc(m, nx, sizeof(double));
   m->in_d1 = (double*)kfrt_alloc(m, 4 * ni + 2 * ny + 4 * nx + 1, sizeof(double));
+  m->margin = (double*)kfrt_alloc(m, (size_t)kf_nm + 1, sizeof(double));
+  m->margin_near = (unsigned char*)kfrt_alloc(m, (size_t)kf_nm + 1, 1);
   if (!m->r || !m->c || !m->z || !m->dfdx || !m->jac_cache || !m->dfdin || !m->dydx || !m->dydin || !m->x_step ||
-      !m->in_d1) {
+      !m->in_d1 || !m->margin || !m->margin_near) {
     free_instance(m);
     return NULL;
   }

@@ -879,6 +879,15 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
   m->new_inputs = 0;
   m->cv_msg_status = fmi2Error;
   if (st == fmi2OK) {
+    /* the model's projection (Euler parameters to unit norm): CVODE restarts from it */
+    if (kf_project(m->x, m->rtol)) {
+      kfrt_touch(m);
+      m->cv_reinit = 1;
+      m->cv_inputs_only = 0;
+      if (kfrt_log_on(m, KF_LOG_ALL))
+        kfrt_log(m, fmi2OK, KF_LOG_ALL, "%s: states projected at t = %.17g", fn, m->t);
+    }
+    kfrt_check_margins(m, fn);
     m->last_ok_time = m->t;
     m->last_step_status = fmi2OK;
     m->have_step = 1;

@@ -63,6 +63,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
   }
   *enterEventMode = fmi2False;
   *terminateSimulation = fmi2False;
+  kfrt_check_margins(m, fn);
   return fmi2OK;
 }
 

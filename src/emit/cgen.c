@@ -13,7 +13,8 @@
  * Reference FMUs name their variables */
 typedef struct {
   const mdl_model* m;
-  int n;           /* dofs: u_i is x[n + i] */
+  int n;           /* dofs */
+  int nq;          /* coordinates: q_k is x[k], u_i is x[nq + i] */
   const int* cmap; /* constant index -> position in c[] */
   const char* const* cnames; /* position in c[] -> the constant's name */
 } names;
@@ -29,11 +30,11 @@ static int is_identifier(const char* s) {
   return 1;
 }
 
-/* "X_q_theta" for state i (q_i, then u_i); a number when the name is no C identifier */
+/* "X_q_theta" for state i (q_k, then u_i); a number when the name is no C identifier */
 static void state_name(base_buf* b, const names* nm, int i) {
-  const char* dof = nm->m->dofs[i % nm->n].name;
-  if (is_identifier(dof))
-    base_buf_printf(b, "X_%c_%s", i < nm->n ? 'q' : 'u', dof);
+  const char* name = i < nm->nq ? nm->m->coords[i].name : nm->m->dofs[i - nm->nq].name;
+  if (is_identifier(name))
+    base_buf_printf(b, i < nm->nq ? "X_%s" : "X_u_%s", name);
   else
     base_buf_printf(b, "%d", i);
 }
@@ -51,7 +52,7 @@ static void leaf_name(void* ud, base_buf* b, const sym_expr* s) {
     case SYM_COORD:
     case SYM_SPEED:
       base_buf_puts(b, "x[");
-      state_name(b, nm, s->fn == SYM_COORD ? s->index : nm->n + s->index);
+      state_name(b, nm, s->fn == SYM_COORD ? s->index : nm->nq + s->index);
       base_buf_putc(b, ']');
       break;
     case SYM_PARAM:
@@ -72,7 +73,7 @@ static void leaf_name(void* ud, base_buf* b, const sym_expr* s) {
       break;
     case SYM_SEED: /* the direction: s[state], then s[2n + input] */
       base_buf_puts(b, "s[");
-      if (s->index < 2 * nm->n)
+      if (s->index < nm->nq + nm->n)
         state_name(b, nm, s->index);
       else
         base_buf_printf(b, "%d", s->index);
@@ -260,15 +261,13 @@ static void free_labels(labels* lb) {
   free(lb->text);
 }
 
-/* the 2n derivative expressions (q', u'), their parameter-only parts named as constants so
+/* the nq + n derivative expressions (q', u'), their parameter-only parts named as constants so
  * that kf_constants computes them once, not every step */
 static sym_expr** derivative_exprs(const mb_system* s) {
-  sym_expr** d = malloc((size_t)(2 * s->n + 1) * sizeof *d);
-  for (int i = 0; d && i < s->n; i++) {
-    d[i] = s->qdot[i];
-    d[s->n + i] = s->udot[i];
-  }
-  sym_hoist_consts(s->ctx, 2 * s->n, d, d);
+  sym_expr** d = malloc((size_t)(s->nq + s->n + 1) * sizeof *d);
+  for (int i = 0; d && i < s->nq; i++) d[i] = s->qdot[i];
+  for (int i = 0; d && i < s->n; i++) d[s->nq + i] = s->udot[i];
+  sym_hoist_consts(s->ctx, s->nq + s->n, d, d);
   return d;
 }
 
@@ -280,9 +279,9 @@ static void derivative_sections(base_buf* out, const base_buf* body, const mb_sy
   const char* text = body->data ? body->data : "";
   base_buf last = {0};
   base_buf_puts(&last, "  dx[");
-  state_name(&last, nm, s->n - 1);
+  state_name(&last, nm, s->nq - 1);
   base_buf_puts(&last, "] = ");
-  const char* at = s->n ? strstr(text, last.data) : NULL;
+  const char* at = s->nq ? strstr(text, last.data) : NULL;
   const char* split = at ? strchr(at, '\n') : NULL;
   base_buf_free(&last);
   if (s->n && first) base_buf_puts(out, "  /* kinematical equations (Step 2): q' = S^-1 v */\n");
@@ -311,7 +310,7 @@ sym_opcount emit_count_derivatives(const mb_system* s) {
   sym_expr** d = derivative_exprs(s);
   sym_opcount c;
   memset(&c, 0, sizeof c);
-  if (d) c = sym_count(s->ctx, 2 * s->n, d);
+  if (d) c = sym_count(s->ctx, s->nq + s->n, d);
   free(d);
   return c;
 }
@@ -465,14 +464,14 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
 
 /* seeds of the directional derivatives: s[j] for state j, s[nx + k] for input k */
 typedef struct {
-  int n, nx;
+  int nq, nx;
 } seeds;
 
 static sym_expr* seed_of(void* ud, sym_ctx* ctx, sym_expr* sym) {
   const seeds* sd = ud;
   switch (sym->fn) {
     case SYM_COORD: return sym_symbol(ctx, SYM_SEED, sym->index, NULL);
-    case SYM_SPEED: return sym_symbol(ctx, SYM_SEED, sd->n + sym->index, NULL);
+    case SYM_SPEED: return sym_symbol(ctx, SYM_SEED, sd->nq + sym->index, NULL);
     case SYM_INPUT: return sym_symbol(ctx, SYM_SEED, sd->nx + sym->index, NULL);
     default: return NULL;
   }
@@ -519,17 +518,82 @@ static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname,
   free(d);
 }
 
+/* the margin (kf_margins) below which the runtime warns: sin 5 deg, so a 1-2-3 sequence warns
+ * within 5 deg of q2 = +-90 deg */
+#define MARGIN_LOW 0.087155742747658166
+
+/* kf_project (Euler parameters back to unit norm) and kf_margins (distances of 3-angle joints
+ * to their singular attitudes), with what the runtime logs for each margin */
+static void state_checks(base_buf* out, sym_ctx* ctx, const mb_system* s, names* nm) {
+  const mdl_model* m = s->model;
+  base_buf_puts(out,
+                "/* after a completed step: each joint's Euler parameters back to unit norm where it has\n"
+                " * drifted by more than tol (the equations use e/|e|, so this only keeps the numbers\n"
+                " * scaled); returns 1 when x changed */\n"
+                "int kf_project(double* x, double tol) {\n  int changed = 0;\n");
+  int any = 0;
+  for (int b = 0; b < m->nbodies; b++) {
+    if (!m->bodies[b].euler) continue;
+    int k0 = m->dof_coord[m->bodies[b].rot_dof[0]];
+    char e[4][160];
+    for (int k = 0; k < 4; k++) {
+      base_buf xb = {0};
+      state_name(&xb, nm, k0 + k);
+      snprintf(e[k], sizeof e[k], "x[%s]", xb.data ? xb.data : "0");
+      base_buf_free(&xb);
+    }
+    base_buf_puts(out, "  { /* body ");
+    comment_text(out, m->bodies[b].name);
+    base_buf_puts(out, " */\n    const double n = sqrt(");
+    for (int k = 0; k < 4; k++) base_buf_printf(out, "%s%s * %s", k ? " + " : "", e[k], e[k]);
+    base_buf_puts(out, ");\n    if (n > 0.0 && fabs(n - 1.0) > tol) {\n");
+    for (int k = 0; k < 4; k++) base_buf_printf(out, "      %s /= n;\n", e[k]);
+    base_buf_puts(out, "      changed = 1;\n    }\n  }\n");
+    any = 1;
+  }
+  if (!any) base_buf_puts(out, "  (void)x;\n  (void)tol;\n");
+  base_buf_puts(out, "  return changed;\n}\n\n");
+
+  base_buf_printf(out, "const int kf_nm = %d;\nconst double kf_margin_low = %.17g;\n", s->nsing,
+                  MARGIN_LOW);
+  base_buf_puts(out, "const char* const kf_margin_what[] = {\n");
+  for (int k = 0; k < s->nsing; k++) {
+    const mdl_body* b = &m->bodies[s->sing_body[k]];
+    const char *a = m->dofs[b->rot_dof[0]].name, *q2 = m->dofs[b->rot_dof[1]].name,
+               *c = m->dofs[b->rot_dof[2]].name;
+    int proper = b->rot_axes[0] == b->rot_axes[2];
+    char text[600];
+    snprintf(text, sizeof text,
+             "the angles q_%s q_%s q_%s of body '%s' (axes %d %d %d) are within 5 deg of their "
+             "singular attitude q_%s = %s, where q_%s' and q_%s' grow without bound; "
+             "coordinates=\"euler\" has no singularity",
+             a, q2, c, b->name, b->rot_axes[0], b->rot_axes[1], b->rot_axes[2], q2,
+             proper ? "0 or 180 deg" : "+-90 deg", a, c);
+    base_buf_puts(out, "    ");
+    c_string(out, text);
+    base_buf_puts(out, ",\n");
+  }
+  base_buf_puts(out, "    0};\n");
+  base_buf_puts(out, "/* 0 at the singular attitude of each 3-angle joint, 1 farthest from it */\n"
+                     "void kf_margins(const double* x, double* m) {\n");
+  base_buf body = {0};
+  print_tape(&body, ctx, s->nsing, s->sing, "m", number_name, nm, NULL);
+  put_body(out, (const char* const[]){"x", "m", NULL}, &body);
+  base_buf_free(&body);
+  base_buf_puts(out, "}\n\n");
+}
+
 base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, emit_vartable* t,
                           emit_cgen_stats* stats) {
   sym_ctx* ctx = s->ctx;
   const mdl_model* m = s->model;
-  int n = s->n, nx = 2 * n, np = m->nparams, ni = m->ninputs, ny = m->noutputs;
+  int n = s->n, nq = s->nq, nx = nq + n, np = m->nparams, ni = m->ninputs, ny = m->noutputs;
   emit_cgen_stats st;
   memset(&st, 0, sizeof st);
   sym_expr** dx = derivative_exprs(s);
   sym_expr** ys = malloc((size_t)(ny + 1) * sizeof *ys);
   /* tangents first: they may introduce constants and conditions too */
-  seeds sd = {n, nx};
+  seeds sd = {nq, nx};
   sym_expr** tdx = malloc((size_t)(nx + 1) * sizeof *tdx);
   sym_expr** ty = malloc((size_t)(ny + 1) * sizeof *ty);
   if (!dx || !ys || !tdx || !ty) {
@@ -598,7 +662,7 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   }
   st.nz = w.nconds;
   t->n_event_indicators = st.nz;
-  names nm = {m, n, cmap, cnames};
+  names nm = {m, n, nq, cmap, cnames};
 
   /* sizes and tables */
   base_buf_puts(out, "#include <math.h>\n\n#include \"kf_model.h\"\n\n");
@@ -625,7 +689,10 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
     const char** nms = calloc((size_t)(nx + np + ni + ny + 1), sizeof *nms);
     base_buf* xn = calloc((size_t)nx + 1, sizeof *xn);
     for (int i = 0; i < nx; i++) {
-      base_buf_printf(&xn[i], "%c_%s", i < n ? 'q' : 'u', m->dofs[i % n].name);
+      if (i < nq)
+        base_buf_puts(&xn[i], m->coords[i].name);
+      else
+        base_buf_printf(&xn[i], "u_%s", m->dofs[i - nq].name);
       nms[i] = xn[i].data;
     }
     print_enum(out, "x[] (states) and dx[] (their derivatives)", "X_", nx, nms);
@@ -644,15 +711,11 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_puts(out, "const char kf_model_name[] = ");
   c_string(out, m->name);
   base_buf_puts(out, ";\n");
-  for (int i = 0; i < n; i++) {
-    v[i] = m->q_start ? m->q_start[i] : 0.0;
-    v[n + i] = m->u_start ? m->u_start[i] : 0.0;
-  }
+  for (int i = 0; i < nq; i++) v[i] = m->coord_start ? m->coord_start[i] : 0.0;
+  for (int i = 0; i < n; i++) v[nq + i] = m->u_start ? m->u_start[i] : 0.0;
   print_doubles(out, "kf_x_start", nx, v);
-  for (int i = 0; i < n; i++) {
-    v[i] = mdl_state_nominal(m, 0, i);
-    v[n + i] = mdl_state_nominal(m, 1, i);
-  }
+  for (int i = 0; i < nq; i++) v[i] = m->coord_nominal ? m->coord_nominal[i] : 1.0;
+  for (int i = 0; i < n; i++) v[nq + i] = mdl_state_nominal(m, 1, i);
   print_doubles(out, "kf_x_nominal", nx, v);
   base_buf_printf(out, "const double kf_default_tolerance = %.17g;\n", m->tolerance);
   for (int k = 0; k < np; k++) v[k] = m->params[k].value;
@@ -709,6 +772,8 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   base_buf_free(&body);
   base_buf_puts(out, "}\n\n");
 
+  state_checks(out, ctx, s, &nm);
+
   tangent_and_jacobian(out, ctx, "tangent_derivatives", nx, dx, state_name, "dfdx", "dfdin", &sd,
                        ni, &nm, &st.tangent_derivatives);
   tangent_and_jacobian(out, ctx, "tangent_outputs", ny, ys, output_name, "dydx", "dydin", &sd, ni,
@@ -729,8 +794,9 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
         memset(hit, 0, (size_t)nhit + 1);
         memset(w.seen, 0, cap);
         reach_rec(es[i], w.seen, kinds[k], hit);
-        int cnt = kinds[k] == SYM_INPUT ? ni : kinds[k] == SYM_PARAM ? np : n;
-        int base = kinds[k] == SYM_COORD ? 0 : kinds[k] == SYM_SPEED ? n
+        int cnt = kinds[k] == SYM_INPUT ? ni : kinds[k] == SYM_PARAM ? np
+                : kinds[k] == SYM_COORD ? nq : n;
+        int base = kinds[k] == SYM_COORD ? 0 : kinds[k] == SYM_SPEED ? nq
                  : kinds[k] == SYM_PARAM ? 2 * nx : 2 * nx + np;
         for (int j = 0; j < cnt; j++)
           if (hit[j]) deps[nd++] = base + j;
@@ -798,14 +864,19 @@ void emit_vartable_for_model(emit_vartable* t, base_arena* arena, const mb_syste
   t->tolerance = m->tolerance;
   t->step_size = m->step_size;
   char name[200], desc[300];
-  for (int i = 0; i < s->n; i++) {
-    const mdl_dof* d = &m->dofs[i];
-    snprintf(name, sizeof name, "q_%s", d->name);
-    snprintf(desc, sizeof desc, "generalized coordinate: %s of body %s", d->is_rotation ? "rotation" : "translation",
-             m->bodies[d->body].name);
-    int iv = emit_vartable_add_state(t, name, d->is_rotation ? "rad" : "m", desc,
-                                     m->q_start ? m->q_start[i] : 0.0);
-    if (iv >= 0) emit_vartable_set_nominal(t, iv, mdl_state_nominal(m, 0, i));
+  for (int k = 0; k < s->nq; k++) {
+    const mdl_coord* q = &m->coords[k];
+    const mdl_dof* d = &m->dofs[q->dof];
+    if (q->euler >= 0)
+      snprintf(desc, sizeof desc,
+               "generalized coordinate: Euler parameter e%d of body %s (the attitude is that of "
+               "e/|e|)", q->euler, m->bodies[d->body].name);
+    else
+      snprintf(desc, sizeof desc, "generalized coordinate: %s of body %s",
+               d->is_rotation ? "rotation" : "translation", m->bodies[d->body].name);
+    int iv = emit_vartable_add_state(t, q->name, q->euler >= 0 ? NULL : d->is_rotation ? "rad" : "m",
+                                     desc, m->coord_start ? m->coord_start[k] : 0.0);
+    if (iv >= 0) emit_vartable_set_nominal(t, iv, m->coord_nominal ? m->coord_nominal[k] : 1.0);
   }
   for (int i = 0; i < s->n; i++) {
     const mdl_dof* d = &m->dofs[i];

@@ -102,7 +102,8 @@ mb_val mb_eval(mb_work* w, const mdl_ast* a, const mb_locals* loc) {
         case MDL_REF_PARAM: return scalar(sym_symbol(c, SYM_PARAM, a->index, a->name));
         case MDL_REF_INPUT: return scalar(sym_symbol(c, SYM_INPUT, a->index, a->name));
         case MDL_REF_TIME: return scalar(sym_symbol(c, SYM_TIME, 0, "t"));
-        case MDL_REF_COORD: return scalar(w->sys->q[a->index]);
+        case MDL_REF_COORD: return scalar(w->sys->qa[a->index]);
+        case MDL_REF_EULER: return scalar(w->sys->q[a->index]);
         case MDL_REF_SPEED: return scalar(w->sys->u[a->index]);
         case MDL_REF_UNIT:
           if (!mb_frame_of(w, a->index)) {

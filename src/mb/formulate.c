@@ -84,8 +84,48 @@ static void setup_geometry(mb_work* w, int b) {
   for (int t = 0; t < mb->ntrans; t++) {
     sym_vec d = vec_express(VS, mb_eval_vector(w, mb->trans_dir[t], NULL), A);
     wb->dt[t] = normalized(w, d, mb->trans_dir[t]->loc, "translation direction");
-    wb->r_a0b0 = vec_add(VS, wb->r_a0b0, vec_scale(VS, w->sys->q[mb->trans_dof[t]], wb->dt[t]));
+    wb->r_a0b0 = vec_add(VS, wb->r_a0b0, vec_scale(VS, w->sys->qa[mb->trans_dof[t]], wb->dt[t]));
   }
+}
+
+/* rows of the rotation given by Euler parameters e (of any norm: the matrix is that of e/|e|):
+ * row r holds the components of the body's axis r in the parent's basis */
+static void euler_rows(mb_work* w, sym_expr* const e[4], sym_expr* R[9]) {
+  sym_expr* sq[4];
+  for (int k = 0; k < 4; k++) sq[k] = sym_powi(CTX, e[k], 2);
+  sym_expr* s2 = sym_interm(CTX, sym_div(CTX, sym_num(CTX, 2.0), sym_addn(CTX, 4, sq)));
+  for (int i = 0; i < 3; i++) {
+    int j = (i + 1) % 3, k = (i + 2) % 3;
+    /* Q = C(e/|e|), Q v_B = v_A: Q_ii = 1 - 2 (e_j^2 + e_k^2) / |e|^2, Q_ij = 2 (e_i e_j -
+     * e0 e_k) / |e|^2, Q_ji = 2 (e_i e_j + e0 e_k) / |e|^2; R is its transpose */
+    R[4 * i] = sym_sub(CTX, sym_one(CTX), sym_mul(CTX, s2, sym_add(CTX, sq[j + 1], sq[k + 1])));
+    sym_expr* ij = sym_mul(CTX, e[i + 1], e[j + 1]), *ok = sym_mul(CTX, e[0], e[k + 1]);
+    R[3 * j + i] = sym_interm(CTX, sym_mul(CTX, s2, sym_sub(CTX, ij, ok)));
+    R[3 * i + j] = sym_interm(CTX, sym_mul(CTX, s2, sym_add(CTX, ij, ok)));
+  }
+}
+
+/* the angles of a joint's rotation sequence from the rows R of its rotation (as rot_rows
+ * composes them), and the margin to the sequence's singular attitude: for axes i j k all
+ * different (e.g. 1 2 3) q2 = atan2(s D_ki, |(D_kj, D_kk)|), margin |cos q2|; for i j i (e.g.
+ * 3 1 3) q2 = atan2(|(D_ij, D_ik)|, D_ii), margin |sin q2|; s = +1 when j follows i cyclically.
+ * atan2 of finite numbers is finite everywhere, the singularity included. */
+static void euler_angles(mb_work* w, const int axes[3], sym_expr* const D[9], sym_expr* q[3]) {
+  int i = axes[0] - 1, j = axes[1] - 1, k3 = axes[2] - 1, k = 3 - i - j;
+  sym_expr* eps = sym_num(CTX, (j - i + 3) % 3 == 1 ? 1.0 : -1.0);
+#define Dm(a, b) D[3 * (a) + (b)]
+#define HYPOT(a, b) sym_fun1(CTX, SYM_SQRT, sym_add(CTX, sym_powi(CTX, a, 2), sym_powi(CTX, b, 2)))
+  if (i != k3) {
+    q[1] = sym_fun2(CTX, SYM_ATAN2, sym_mul(CTX, eps, Dm(k, i)), HYPOT(Dm(k, j), Dm(k, k)));
+    q[0] = sym_fun2(CTX, SYM_ATAN2, sym_neg(CTX, sym_mul(CTX, eps, Dm(k, j))), Dm(k, k));
+    q[2] = sym_fun2(CTX, SYM_ATAN2, sym_neg(CTX, sym_mul(CTX, eps, Dm(j, i))), Dm(i, i));
+  } else {
+    q[1] = sym_fun2(CTX, SYM_ATAN2, HYPOT(Dm(i, j), Dm(i, k)), Dm(i, i));
+    q[0] = sym_fun2(CTX, SYM_ATAN2, Dm(i, j), sym_neg(CTX, sym_mul(CTX, eps, Dm(i, k))));
+    q[2] = sym_fun2(CTX, SYM_ATAN2, Dm(j, i), sym_mul(CTX, eps, Dm(k, i)));
+  }
+#undef HYPOT
+#undef Dm
 }
 
 /* the body's frame, from its joint's rotations and nominal orientation (Tables 1, 3, 4) */
@@ -125,18 +165,26 @@ static void setup_frame(mb_work* w, int b) {
     wb->frame = vec_frame_new(VS, mb->name, A, R);
   } else if (mb->nrot == 1) {
     int i = mb->rot_axes[0] - 1;
-    rot_rows(w, i, w->sys->q[mb->rot_dof[0]], R);
+    rot_rows(w, i, w->sys->qa[mb->rot_dof[0]], R);
     wb->frame = vec_frame_new(VS, mb->name, base, R);
     wb->axis_frame = base;
     wb->axis = i;
+  } else if (mb->euler) {
+    /* four Euler parameters: R of the normalised parameters, angles from R (D = R) */
+    sym_expr* const* e = &w->sys->q[w->m->dof_coord[mb->rot_dof[0]]];
+    euler_rows(w, e, R);
+    wb->frame = vec_frame_new(VS, mb->name, base, R);
+    sym_expr* a[3];
+    euler_angles(w, mb->rot_axes, R, a);
+    for (int k = 0; k < 3; k++) w->sys->qa[mb->rot_dof[k]] = a[k];
   } else {
-    rot_rows(w, mb->rot_axes[0] - 1, w->sys->q[mb->rot_dof[0]], R);
+    rot_rows(w, mb->rot_axes[0] - 1, w->sys->qa[mb->rot_dof[0]], R);
     snprintf(name, sizeof name, "%s_1", mb->name);
     wb->f1 = vec_frame_new(VS, name, base, R);
-    rot_rows(w, mb->rot_axes[1] - 1, w->sys->q[mb->rot_dof[1]], R);
+    rot_rows(w, mb->rot_axes[1] - 1, w->sys->qa[mb->rot_dof[1]], R);
     snprintf(name, sizeof name, "%s_2", mb->name);
     wb->f2 = vec_frame_new(VS, name, wb->f1, R);
-    rot_rows(w, mb->rot_axes[2] - 1, w->sys->q[mb->rot_dof[2]], R);
+    rot_rows(w, mb->rot_axes[2] - 1, w->sys->qa[mb->rot_dof[2]], R);
     wb->frame = vec_frame_new(VS, mb->name, wb->f2, R);
   }
 }
@@ -418,7 +466,8 @@ static void kinematics(mb_work* w, int b) {
   sym_vec wA = wa ? wa->w : vec_zero();
   /* translations */
   if (sys->bodies[b].trans_cat != MB_TR_NONRECURSIVE) {
-    for (int t = 0; t < mb->ntrans; t++) sys->qdot[mb->trans_dof[t]] = sys->u[mb->trans_dof[t]];
+    for (int t = 0; t < mb->ntrans; t++)
+      sys->qdot[w->m->dof_coord[mb->trans_dof[t]]] = sys->u[mb->trans_dof[t]];
   } else {
     /* ^A v^{B0} = sum u b - w^B x r^{B0 B*} - v^{A0} - w^A x r^{A0 B0} (Eq. 22 with a moving A) */
     sym_vec rel = vec_zero();
@@ -446,11 +495,32 @@ static void kinematics(mb_work* w, int b) {
       for (int i = 0; i < 3; i++) x[i] = rhs[i];
     else
       solve_small(w, 3, G, rhs, x);
-    for (int i = 0; i < 3; i++) sys->qdot[mb->trans_dof[i]] = x[i];
+    for (int i = 0; i < 3; i++) sys->qdot[w->m->dof_coord[mb->trans_dof[i]]] = x[i];
   }
   /* rotations */
+  int const* qc = w->m->dof_coord;
   if (mb->nrot == 1) {
-    sys->qdot[mb->rot_dof[0]] = sys->u[mb->rot_dof[0]];
+    sys->qdot[qc[mb->rot_dof[0]]] = sys->u[mb->rot_dof[0]];
+  } else if (mb->nrot == 3 && mb->euler) {
+    /* e' = 1/2 E(e) w, w = ^A w^B in B's basis: e0' = -1/2 e.w, e_v' = 1/2 (e0 w + e_v x w);
+     * e.e' = 0, so the flow keeps |e|, and the attitude is that of e/|e| whatever |e| is */
+    sym_vec wrel = vec_zero();
+    for (int k = 0; k < 3; k++)
+      wrel = vec_add(VS, wrel, vec_scale(VS, sys->u[mb->rot_dof[k]], vec_unit(VS, B, k)));
+    if (wa) wrel = vec_interm(VS, vec_sub(VS, wrel, vec_express(VS, wA, B)));
+    sym_expr* om[3];
+    for (int k = 0; k < 3; k++) om[k] = sym_interm(CTX, vec_comp(VS, wrel, B, k));
+    sym_expr* const* e = &sys->q[qc[mb->rot_dof[0]]];
+    sym_expr* half = sym_num(CTX, 0.5);
+    sym_expr* t[3];
+    for (int k = 0; k < 3; k++) t[k] = sym_mul(CTX, e[k + 1], om[k]);
+    sys->qdot[qc[mb->rot_dof[0]]] = sym_neg(CTX, sym_mul(CTX, half, sym_addn(CTX, 3, t)));
+    for (int i = 0; i < 3; i++) {
+      int j = (i + 1) % 3, k = (i + 2) % 3;
+      sym_expr* c = sym_sub(CTX, sym_mul(CTX, e[j + 1], om[k]), sym_mul(CTX, e[k + 1], om[j]));
+      sys->qdot[qc[mb->rot_dof[0]] + 1 + i] =
+          sym_mul(CTX, half, sym_add(CTX, sym_mul(CTX, e[0], om[i]), c));
+    }
   } else if (mb->nrot == 3) {
     /* ^A w^B = q1' d1 + q2' d2 + q3' d3 = sum u b - w^A, with d2 orthogonal to d1 and d3 */
     int i1 = mb->rot_axes[0] - 1, i2 = mb->rot_axes[1] - 1, i3 = mb->rot_axes[2] - 1;
@@ -463,9 +533,9 @@ static void kinematics(mb_work* w, int b) {
     sym_expr* q2 = vec_dot(VS, wrel, d2);
     sym_expr* q1 = sym_interm(CTX, sym_div(CTX, vec_dot(VS, wrel, n23), vec_dot(VS, d1, n23)));
     sym_expr* q3 = sym_sub(CTX, vec_dot(VS, wrel, d3), sym_mul(CTX, q1, vec_dot(VS, d1, d3)));
-    sys->qdot[mb->rot_dof[0]] = q1;
-    sys->qdot[mb->rot_dof[1]] = q2;
-    sys->qdot[mb->rot_dof[2]] = q3;
+    sys->qdot[qc[mb->rot_dof[0]]] = q1;
+    sys->qdot[qc[mb->rot_dof[1]]] = q2;
+    sys->qdot[qc[mb->rot_dof[2]]] = q3;
   }
 }
 
@@ -756,12 +826,12 @@ static void choose(mb_work* w) {
     }
   }
   size_t nn = (size_t)(n ? n : 1);
-  sym_expr** d = malloc(2 * nn * sizeof *d);
+  int nq = sys->nq;
+  sym_expr** d = malloc(((size_t)nq + nn) * sizeof *d);
   if (!d) {
     oom(w);
     return;
   }
-  for (int i = 0; i < n; i++) d[i] = sys->qdot[i];
   for (int f = 0; f < 2 && !failed(w); f++) {
     /* Kane's mass matrix and its factorisation cost O(n^3) to form and grow as n^2.4 in
      * operations: past MB_KANE_MAX_DOF speeds (where it is already many times the recursive
@@ -782,11 +852,11 @@ static void choose(mb_work* w) {
     }
     if (failed(w)) break;
     sys->formed[f] = 1;
-    memcpy(d, sys->qdot, (size_t)n * sizeof *d);
-    memcpy(d + n, sys->udot_of[f], (size_t)n * sizeof *d);
+    memcpy(d, sys->qdot, (size_t)nq * sizeof *d);
+    memcpy(d + nq, sys->udot_of[f], (size_t)n * sizeof *d);
     /* counted as the generated code computes them: parameter-only parts become constants */
-    sym_hoist_consts(CTX, 2 * n, d, d);
-    sys->ops[f] = sym_count(CTX, 2 * n, d);
+    sym_hoist_consts(CTX, nq + n, d, d);
+    sys->ops[f] = sym_count(CTX, nq + n, d);
   }
   free(d);
   if (failed(w)) return;
@@ -834,6 +904,22 @@ static void ensure_frame(mb_work* w, int b, char* state) {
   state[b] = 2;
 }
 
+/* the margin of each 3-rotation joint with angles to its singular attitude, where q2 = +-90 deg
+ * (axes i j k, e.g. 1 2 3) or q2 = 0, 180 deg (axes i j i, e.g. 3 1 3) and q1' q3' grow without
+ * bound: |cos q2| or |sin q2| */
+static void singular_margins(mb_work* w) {
+  mb_system* sys = w->sys;
+  sys->nsing = 0;
+  for (int b = 0; b < w->m->nbodies; b++) {
+    const mdl_body* mb = &w->m->bodies[b];
+    if (mb->nrot != 3 || mb->euler) continue;
+    sym_expr* q2 = sys->qa[mb->rot_dof[1]];
+    int proper = mb->rot_axes[0] == mb->rot_axes[2];
+    sys->sing_body[sys->nsing] = b;
+    sys->sing[sys->nsing++] = sym_fun1(CTX, SYM_ABS, sym_fun1(CTX, proper ? SYM_SIN : SYM_COS, q2));
+  }
+}
+
 /* ---- driver ---- */
 static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   double t0 = base_now_ms();
@@ -843,11 +929,14 @@ static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   sys->model = m;
   sys->ctx = sym_ctx_new();
   sys->vs = vec_sys_new(sys->ctx);
-  int n = sys->n = m->ndofs;
-  size_t nn = (size_t)(n ? n : 1);
-  sys->q = base_arena_alloc(&sys->arena, nn * sizeof *sys->q);
+  int n = sys->n = m->ndofs, nq = sys->nq = m->ncoords;
+  size_t nn = (size_t)(n ? n : 1), nnq = (size_t)(nq ? nq : 1);
+  sys->q = base_arena_alloc(&sys->arena, nnq * sizeof *sys->q);
+  sys->qa = base_arena_alloc(&sys->arena, nn * sizeof *sys->qa);
   sys->u = base_arena_alloc(&sys->arena, nn * sizeof *sys->u);
-  sys->qdot = base_arena_alloc(&sys->arena, nn * sizeof *sys->qdot);
+  sys->qdot = base_arena_alloc(&sys->arena, nnq * sizeof *sys->qdot);
+  sys->sing_body = base_arena_alloc(&sys->arena, (size_t)(m->nbodies + 1) * sizeof *sys->sing_body);
+  sys->sing = base_arena_alloc(&sys->arena, (size_t)(m->nbodies + 1) * sizeof *sys->sing);
   sys->udot = base_arena_alloc(&sys->arena, nn * sizeof *sys->udot);
   sys->f = base_arena_alloc(&sys->arena, nn * sizeof *sys->f);
   sys->M = base_arena_alloc(&sys->arena, nn * nn * sizeof *sys->M);
@@ -860,14 +949,15 @@ static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   for (int k = 0; k < m->nparams; k++) sym_symbol(ctx, SYM_PARAM, k, m->params[k].name);
   for (int k = 0; k < m->ninputs; k++) sym_symbol(ctx, SYM_INPUT, k, m->inputs[k].name);
   sym_symbol(ctx, SYM_TIME, 0, "t");
-  for (int i = 0; i < n; i++) {
-    snprintf(name, sizeof name, "q_%s", m->dofs[i].name);
-    sys->q[i] = sym_symbol(ctx, SYM_COORD, i, name);
+  for (int k = 0; k < nq && sys->q; k++) sys->q[k] = sym_symbol(ctx, SYM_COORD, k, m->coords[k].name);
+  for (int i = 0; i < n && sys->q && sys->qa; i++) {
+    /* Euler dofs' angles come with their frames */
+    sys->qa[i] = m->bodies[m->dofs[i].body].euler ? NULL : sys->q[m->dof_coord[i]];
     snprintf(name, sizeof name, "u_%s", m->dofs[i].name);
     sys->u[i] = sym_symbol(ctx, SYM_SPEED, i, name);
   }
-  for (int k = 0; k < m->nsmall; k++)
-    sym_declare_small(ctx, m->small_is_speed[k] ? sys->u[m->small[k]] : sys->q[m->small[k]]);
+  for (int k = 0; k < m->nsmall && sys->qa; k++)
+    sym_declare_small(ctx, m->small_is_speed[k] ? sys->u[m->small[k]] : sys->qa[m->small[k]]);
 
   mb_work work = {0};
   mb_work* w = &work;
@@ -880,7 +970,7 @@ static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   w->N = vec_root(sys->vs, "N");
   w->wb = calloc((size_t)(m->nbodies + 1), sizeof *w->wb);
   char* state = calloc((size_t)m->nbodies + 1, 1);
-  if (!w->wb || !state || !sys->q || !sys->u || !sys->qdot || !sys->udot || !sys->f || !sys->M ||
+  if (!w->wb || !state || !sys->q || !sys->qa || !sys->sing || !sys->sing_body || !sys->u || !sys->qdot || !sys->udot || !sys->f || !sys->M ||
       !sys->bodies || !sys->outputs || sym_error(ctx) || vec_error(sys->vs)) {
     base_error(diags, BASE_ERR_MEMORY, (base_loc){m->file, 0, 0},
                "forming the equations of motion: %s", base_oom_message());
@@ -897,6 +987,7 @@ static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   }
   for (int b = 0; b < m->nbodies; b++) ensure_frame(w, b, state);
   free(state);
+  singular_margins(w);
   for (int b = 0; b < m->nbodies && !failed(w); b++) setup_geometry(w, w->at = b);
   /* later steps assume every frame and vector is in place */
   if ((diags && diags->nerrors) || vec_error(sys->vs) || sym_error(ctx)) {

@@ -49,7 +49,7 @@ void mb_listing(base_buf* b, const mb_system* s) {
     base_buf_puts(b, ")\n");
   }
   base_buf_puts(b, "\nkinematical equations (Step 2)\n");
-  for (int i = 0; i < s->n; i++) {
+  for (int i = 0; i < s->nq; i++) {
     snprintf(lhs, sizeof lhs, "%s'", s->q[i]->name);
     line(b, lhs, s->qdot[i]);
   }
@@ -99,7 +99,7 @@ void mb_listing(base_buf* b, const mb_system* s) {
   char* seen = calloc(cap + 1, 1);
   sym_expr** syms = malloc((cap + 1) * sizeof *syms);
   int ns = 0;
-  for (int i = 0; i < s->n; i++) collect(s->qdot[i], seen, syms, &ns);
+  for (int i = 0; i < s->nq; i++) collect(s->qdot[i], seen, syms, &ns);
   for (int i = 0; i < s->n; i++) collect(s->udot[i], seen, syms, &ns);
   if (s->formed[MB_FORM_KANE]) {
     for (int i = 0; i < s->n * s->n; i++) collect(s->M[i], seen, syms, &ns);

@@ -6,7 +6,8 @@
  * Step 3 runs Tables 7 and 9 down the tree, forms the mass matrix (Eqs. 43, 44) and the force
  * array (Eq. 46), and solves M u' = f by a symbolic LDL^T factorisation in a fill-avoiding order.
  *
- * Symbols: q_i = SYM_COORD i and u_i = SYM_SPEED i for dof i of the model (model order), p_k =
+ * Symbols: q_k = SYM_COORD k for coordinate k of the model (model.coords: one per dof, four
+ * Euler parameters per joint with coordinates="euler") and u_i = SYM_SPEED i for dof i, p_k =
  * SYM_PARAM k, in_k = SYM_INPUT k, time = SYM_TIME 0. Intermediate variables (SYM_INTERM) and
  * parameter-only constants (SYM_CONST) appear inside the results; sym/tape turns them into code.
  */
@@ -41,10 +42,17 @@ typedef struct {
   const mdl_model* model;
   sym_ctx* ctx;
   vec_sys* vs;
-  int n;                 /* degrees of freedom */
-  sym_expr** q;          /* n coordinate symbols */
+  int n;                 /* degrees of freedom: speeds */
+  int nq;                /* coordinates (model.ncoords): n plus one per Euler-parameter joint */
+  sym_expr** q;          /* nq coordinate symbols */
   sym_expr** u;          /* n speed symbols */
-  sym_expr** qdot;       /* n: kinematical equations solved for q' */
+  sym_expr** qdot;       /* nq: kinematical equations solved for q' */
+  sym_expr** qa;         /* n: the coordinate q_<dof> of each dof: its symbol, or for a joint
+                          * with Euler parameters its angle, from the normalised parameters */
+  int nsing;             /* 3-rotation joints with angles (singular at some attitude) */
+  int* sing_body;        /* nsing: their bodies */
+  sym_expr** sing;       /* nsing: margins to the singular attitude, |cos q2| (e.g. 1-2-3) or
+                          * |sin q2| (e.g. 3-1-3): 0 at the singularity, 1 farthest from it */
   sym_expr** M;          /* n*n, row-major, symmetric */
   sym_expr** f;          /* n: force array */
   sym_expr** udot;       /* n: u' of the chosen formulation */

@@ -147,6 +147,7 @@ const char* mdl_name_kind_what(mdl_name_kind k) {
     case MDL_NK_POINT: return "a point";
     case MDL_NK_LOAD: return "a force or moment";
     case MDL_NK_OUTPUT: return "an output";
+    case MDL_NK_EULER: return "an Euler parameter";
   }
   return "a name";
 }
@@ -176,7 +177,7 @@ typedef struct {
 } checker;
 
 /* names that can stand in an expression (not forces or outputs) */
-#define KINDS_VALUE (0xffu & ~(1u << MDL_NK_LOAD) & ~(1u << MDL_NK_OUTPUT))
+#define KINDS_VALUE (0x1ffu & ~(1u << MDL_NK_LOAD) & ~(1u << MDL_NK_OUTPUT))
 
 static void fail(checker* c, base_code code, base_loc loc, const char* fmt, ...)
     __attribute__((format(printf, 4, 5)));
@@ -351,14 +352,17 @@ static int resolve_name(checker* c, mdl_ast* e) {
     case MDL_NK_INPUT:
     case MDL_NK_COORD:
     case MDL_NK_SPEED:
+    case MDL_NK_EULER:
       e->ref = nm->kind == MDL_NK_INPUT   ? MDL_REF_INPUT
                : nm->kind == MDL_NK_COORD ? MDL_REF_COORD
+               : nm->kind == MDL_NK_EULER ? MDL_REF_EULER
                                           : MDL_REF_SPEED;
       e->type = MDL_SCALAR;
       if (!(cx->allow & MDL_ALLOW_VARYING)) {
         snprintf(uses, sizeof uses, "%s '%s'",
                  nm->kind == MDL_NK_INPUT   ? "input"
                  : nm->kind == MDL_NK_COORD ? "coordinate"
+                 : nm->kind == MDL_NK_EULER ? "Euler parameter"
                                             : "speed",
                  e->name);
         not_constant(c, e, uses);

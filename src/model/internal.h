@@ -161,7 +161,8 @@ typedef enum {
   MDL_NK_BODY,
   MDL_NK_POINT,
   MDL_NK_LOAD,
-  MDL_NK_OUTPUT
+  MDL_NK_OUTPUT,
+  MDL_NK_EULER /* an Euler parameter q_<body>_e<k>: index into model.coords */
 } mdl_name_kind;
 
 typedef struct {

@@ -35,7 +35,8 @@ typedef enum {
   MDL_REF_UNIT,    /* unit vector: body index (-1 = N), axis 0..2 */
   MDL_REF_POINT,   /* index into model.points (every body's origin and cm are points too) */
   MDL_REF_BODY,    /* body index, -1 = N (argument of angvel) */
-  MDL_REF_LOCAL    /* a name local to one expression: lineforce `length` (0), `length_rate` (1) */
+  MDL_REF_LOCAL,   /* a name local to one expression: lineforce `length` (0), `length_rate` (1) */
+  MDL_REF_EULER    /* index into model.coords: an Euler parameter q_<body>_e<k> */
 } mdl_ref_kind;
 
 typedef enum { MDL_SCALAR, MDL_VECTOR, MDL_POINTT, MDL_BODYT, MDL_BOOL } mdl_type;
@@ -92,11 +93,21 @@ typedef struct {
   int nrot;              /* 0, 1 or 3 */
   int rot_axes[3];       /* 1..3 */
   int rot_dof[3];
+  int euler;             /* 3 rotations with coordinates="euler": four Euler parameters */
   mdl_ast* d_rot;        /* vector or NULL (default: parent axis i1) */
   mdl_ast* d_ref;        /* vector or NULL (default: parent axis i1 mod 3 + 1) */
   int origin_point, cm_point; /* indices into model.points */
   base_loc loc;
 } mdl_body;
+
+/* one coordinate of the state: q_<dof> of a dof, or one of the four Euler parameters
+ * q_<body>_e0..e3 that stand for the three angles of a joint with coordinates="euler" (its dofs
+ * keep their speeds u_<dof>; q_<dof> then names the angle, computed from the parameters) */
+typedef struct {
+  const char* name; /* "q_<dof>" or "q_<body>_e<k>" */
+  int dof;          /* the dof; Euler parameters: the joint's first rotation dof */
+  int euler;        /* -1, or k of e_k (e0 the scalar part) */
+} mdl_coord;
 
 typedef struct {
   const char* name;
@@ -146,6 +157,12 @@ typedef struct {
   double* u_start;     /* ndofs: start values of the speeds */
   double* q_nominal;   /* ndofs: nominals of the coordinates (<nominal>; 0 where none is given) */
   double* u_nominal;   /* ndofs: nominals of the speeds */
+  /* the state's coordinates, in dof order with each Euler joint's four parameters in place of
+   * its three angles; ncoords == ndofs when no joint has coordinates="euler" */
+  mdl_coord* coords;   int ncoords;
+  int* dof_coord;      /* ndofs: the coordinate of dof i (Euler dofs: the joint's e0) */
+  double* coord_start;   /* ncoords: start values (Euler parameters from the initial angles) */
+  double* coord_nominal; /* ncoords: nominals (1 for Euler parameters) */
 } mdl_model;
 
 /* limits on what is read, each reported with its value and the place that breaks it: the file's
@@ -195,6 +212,10 @@ base_code mdl_add_pose_outputs(mdl_model* m, base_diags* d);
 /* the nominal of coordinate (speed = 0) or speed (1) i: the model's <nominal>, else the
  * magnitude of its start value where that is not 0, else 1 */
 double mdl_state_nominal(const mdl_model* m, int speed, int i);
+
+/* the Euler parameters e0..e3 (e0 the scalar part) of the rotation by angles q[0..2] about
+ * the successive body axes axes[0..2] (1..3): e = e_a1(q1) e_a2(q2) e_a3(q3) */
+void mdl_euler_from_angles(const int axes[3], const double q[3], double e[4]);
 
 /* evaluates a scalar AST that uses numbers and parameters only (NAN if it uses anything else) */
 double mdl_eval_const(const mdl_model* m, const mdl_ast* e);

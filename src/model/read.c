@@ -134,6 +134,13 @@ static void add_dof(mdl_xreader* rd, int body, int is_rot, int slot, const char*
   f->slot = slot;
   f->loc = loc;
   *out = i;
+  if (m->coords && m->dof_coord) {
+    mdl_coord* q = &m->coords[m->ncoords];
+    q->name = str_printf(rd, "q_%s", name);
+    q->dof = i;
+    q->euler = -1;
+    m->dof_coord[i] = m->ncoords++;
+  }
   declare(rd, str_printf(rd, "q_%s", name), MDL_NK_COORD, i, loc, name);
   declare(rd, str_printf(rd, "u_%s", name), MDL_NK_SPEED, i, loc, name);
 }
@@ -218,17 +225,41 @@ static void read_joint(mdl_xreader* rd, xmlNode* bel, int bi) {
       b->rot_axes[k] = (int)v;
     }
     if (bad) continue;
+    const char* coords = attr_str(rd, c, "coordinates", "angles");
+    if (!strcmp(coords, "euler") && nd != 3) {
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, c, "coordinates"),
+              "rotation of body '%s' has %d dof; coordinates=\"euler\" (Euler parameters) needs a "
+              "joint of 3 rotations",
+              b->name, nd);
+      continue;
+    }
     b->nrot = nd;
+    int nc0 = m->ncoords;
     for (int k = 0; k < nd; k++)
       add_dof(rd, bi, 1, k, word_dup(rd, &ds, dst[k], dln[k]), mdl_span_loc(&ds, dst[k]),
               &b->rot_dof[k]);
+    if (strcmp(coords, "euler") || !m->coords || m->ncoords != nc0 + 3) continue;
+    /* four Euler parameters in place of the three angles' coordinates */
+    b->euler = 1;
+    base_loc cl = mdl_attr_loc(rd, c, "coordinates");
+    m->ncoords = nc0;
+    for (int k = 0; k < 4; k++) {
+      mdl_coord* q = &m->coords[nc0 + k];
+      static const char* const fmt[4] = {"q_%s_e0", "q_%s_e1", "q_%s_e2", "q_%s_e3"};
+      q->name = str_printf(rd, fmt[k], b->name);
+      q->dof = b->rot_dof[0];
+      q->euler = k;
+      declare(rd, q->name, MDL_NK_EULER, nc0 + k, cl, NULL);
+    }
+    for (int k = 0; k < 3; k++) m->dof_coord[b->rot_dof[k]] = nc0;
+    m->ncoords = nc0 + 4;
   }
 }
 
 /* pass 1: every declared name, in document order */
 static void declare_all(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
-  int ndof = 0, nsmall = 0;
+  int ndof = 0, nsmall = 0, nrotel = 0;
   for (xmlNode* c = rd->root->children; c; c = c->next) {
     if (is(c, "parameter"))
       m->nparams++;
@@ -251,7 +282,7 @@ static void declare_all(mdl_xreader* rd) {
       m->nbodies++;
       for (xmlNode* j = c->children; j; j = j->next) {
         if (is(j, "translation")) ndof++;
-        if (is(j, "rotation")) ndof += 3;
+        if (is(j, "rotation")) ndof += 3, nrotel++;
       }
       if (m->nbodies == MDL_MAX_BODIES + 1)
         mdl_err(&rd->r, BASE_ERR_LIMIT, mdl_el_loc(rd, c),
@@ -274,6 +305,9 @@ static void declare_all(mdl_xreader* rd) {
   m->outputs = alloc_array(rd, m->noutputs, sizeof *m->outputs);
   m->small = alloc_array(rd, nsmall, sizeof *m->small);
   m->small_is_speed = alloc_array(rd, nsmall, sizeof *m->small_is_speed);
+  /* at most one more coordinate than dofs per rotation (Euler parameters) */
+  m->coords = alloc_array(rd, ndof + nrotel, sizeof *m->coords);
+  m->dof_coord = alloc_array(rd, ndof, sizeof *m->dof_coord);
   m->q_start = alloc_array(rd, ndof, sizeof *m->q_start);
   m->u_start = alloc_array(rd, ndof, sizeof *m->u_start);
   for (int i = 0; i < ndof && m->q_start && m->u_start; i++) m->q_start[i] = m->u_start[i] = 0;
@@ -300,6 +334,7 @@ static void declare_all(mdl_xreader* rd) {
 
   int ip = 0, ii = 0, ib = 0, ipt = 0, il = 0, io = 0, is_ = 0, iin = 0, inom = 0;
   m->ndofs = 0;
+  m->ncoords = 0;
   for (xmlNode* c = rd->root->children; c; c = c->next) {
     if (c->type != XML_ELEMENT_NODE) continue;
     base_loc nloc = mdl_attr_loc(rd, c, "name");
@@ -812,6 +847,13 @@ static void read_state_values(mdl_xreader* rd, xmlNode** els, int nels, const ch
                                    nominal ? "have nominals" : "have initial values");
     if (!nm || !first_q || !first_u || !q_dst || !u_dst) continue;
     int speed = nm->kind == MDL_NK_SPEED;
+    if (nominal && !speed && m->bodies[m->dofs[nm->index].body].euler) {
+      mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "name"),
+              "nominal: '%s' is an angle of body '%s', whose coordinates are Euler parameters "
+              "(nominal 1); give nominals of its speeds only",
+              name, m->bodies[m->dofs[nm->index].body].name);
+      continue;
+    }
     xmlNode** first = speed ? &first_u[nm->index] : &first_q[nm->index];
     if (*first) {
       mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "name"),
@@ -845,6 +887,42 @@ double mdl_state_nominal(const mdl_model* m, int speed, int i) {
   return 1.0;
 }
 
+void mdl_euler_from_angles(const int axes[3], const double q[3], double e[4]) {
+  e[0] = 1, e[1] = e[2] = e[3] = 0;
+  for (int k = 0; k < 3; k++) {
+    /* e = e (x) (cos q/2, sin q/2 a): the Hamilton product with a rotation about axis a */
+    double r[4] = {cos(0.5 * q[k]), 0, 0, 0}, p[4];
+    r[axes[k]] = sin(0.5 * q[k]);
+    p[0] = e[0] * r[0] - e[1] * r[1] - e[2] * r[2] - e[3] * r[3];
+    p[1] = e[0] * r[1] + e[1] * r[0] + e[2] * r[3] - e[3] * r[2];
+    p[2] = e[0] * r[2] - e[1] * r[3] + e[2] * r[0] + e[3] * r[1];
+    p[3] = e[0] * r[3] + e[1] * r[2] - e[2] * r[1] + e[3] * r[0];
+    memcpy(e, p, sizeof p);
+  }
+}
+
+/* start values and nominals of the coordinates, from those of the dofs */
+static void coord_values(mdl_xreader* rd) {
+  mdl_model* m = rd->r.m;
+  m->coord_start = alloc_array(rd, m->ncoords, sizeof *m->coord_start);
+  m->coord_nominal = alloc_array(rd, m->ncoords, sizeof *m->coord_nominal);
+  if (!m->coord_start || !m->coord_nominal || !m->q_start) return;
+  for (int k = 0; k < m->ncoords; k++) {
+    const mdl_coord* q = &m->coords[k];
+    if (q->euler < 0) {
+      m->coord_start[k] = m->q_start[q->dof];
+      m->coord_nominal[k] = mdl_state_nominal(m, 0, q->dof);
+      continue;
+    }
+    const mdl_body* b = &m->bodies[m->dofs[q->dof].body];
+    double a[3], e[4];
+    for (int j = 0; j < 3; j++) a[j] = m->q_start[b->rot_dof[j]];
+    mdl_euler_from_angles(b->rot_axes, a, e);
+    m->coord_start[k] = e[q->euler];
+    m->coord_nominal[k] = 1.0;
+  }
+}
+
 static void read_rest(mdl_xreader* rd) {
   mdl_model* m = rd->r.m;
   base_loc st;
@@ -873,6 +951,13 @@ static void read_rest(mdl_xreader* rd) {
       const mdl_name* nm = state_ref(rd, name, l, "small", "can be small");
       if (!nm) continue;
       int speed = nm->kind == MDL_NK_SPEED, dup = 0;
+      if (!speed && m->bodies[m->dofs[nm->index].body].euler) {
+        mdl_err(&rd->r, BASE_ERR_INPUT, l,
+                "small: '%s' is an angle of body '%s', whose coordinates are Euler parameters; "
+                "only its speeds can be small",
+                name, m->bodies[m->dofs[nm->index].body].name);
+        continue;
+      }
       for (int j = 0; j < m->nsmall; j++)
         if (m->small[j] == nm->index && m->small_is_speed[j] == speed) dup = 1;
       if (dup) continue;
@@ -1037,6 +1122,7 @@ mdl_model* mdl_read_string_opts(const char* text, const char* path, const mdl_re
                     rd.r.m->u_start);
   read_state_values(&rd, rd.nominal_el, rd.nnominal_el, "nominal", rd.r.m->q_nominal,
                     rd.r.m->u_nominal);
+  coord_values(&rd);
   if (diags->nerrors > nerr0) goto fail;
   xmlFreeDoc(rd.doc);
   mdl_names_free(&rd.r.names);

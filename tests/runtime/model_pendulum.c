@@ -66,6 +66,20 @@ void kf_event_indicators(double t, const double* x, const double* p, const doubl
   z[0] = x[0] - p[3];
 }
 
+/* no states' manifold to project onto, no singular attitudes (kf_model.h) */
+const int kf_nm = 0;
+const double kf_margin_low = 0.0;
+const char* const kf_margin_what[] = {0};
+int kf_project(double* x, double tol) {
+  (void)x;
+  (void)tol;
+  return 0;
+}
+void kf_margins(const double* x, double* margin) {
+  (void)x;
+  (void)margin;
+}
+
 void kf_jac_derivatives(double t, const double* x, const double* p, const double* c,
                         const double* in, double* dfdx, double* dfdin) {
   (void)t;
