@@ -952,7 +952,8 @@ static mb_system* formulate(const mdl_model* m, base_diags* diags) {
   for (int k = 0; k < nq && sys->q; k++) sys->q[k] = sym_symbol(ctx, SYM_COORD, k, m->coords[k].name);
   for (int i = 0; i < n && sys->q && sys->qa; i++) {
     /* Euler dofs' angles come with their frames */
-    sys->qa[i] = m->bodies[m->dofs[i].body].euler ? NULL : sys->q[m->dof_coord[i]];
+    int euler = m->dofs[i].is_rotation && m->bodies[m->dofs[i].body].euler;
+    sys->qa[i] = euler ? NULL : sys->q[m->dof_coord[i]];
     snprintf(name, sizeof name, "u_%s", m->dofs[i].name);
     sys->u[i] = sym_symbol(ctx, SYM_SPEED, i, name);
   }

@@ -847,7 +847,8 @@ static void read_state_values(mdl_xreader* rd, xmlNode** els, int nels, const ch
                                    nominal ? "have nominals" : "have initial values");
     if (!nm || !first_q || !first_u || !q_dst || !u_dst) continue;
     int speed = nm->kind == MDL_NK_SPEED;
-    if (nominal && !speed && m->bodies[m->dofs[nm->index].body].euler) {
+    if (nominal && !speed && m->dofs[nm->index].is_rotation &&
+        m->bodies[m->dofs[nm->index].body].euler) {
       mdl_err(&rd->r, BASE_ERR_INPUT, mdl_attr_loc(rd, el, "name"),
               "nominal: '%s' is an angle of body '%s', whose coordinates are Euler parameters "
               "(nominal 1); give nominals of its speeds only",
@@ -951,7 +952,7 @@ static void read_rest(mdl_xreader* rd) {
       const mdl_name* nm = state_ref(rd, name, l, "small", "can be small");
       if (!nm) continue;
       int speed = nm->kind == MDL_NK_SPEED, dup = 0;
-      if (!speed && m->bodies[m->dofs[nm->index].body].euler) {
+      if (!speed && m->dofs[nm->index].is_rotation && m->bodies[m->dofs[nm->index].body].euler) {
         mdl_err(&rd->r, BASE_ERR_INPUT, l,
                 "small: '%s' is an angle of body '%s', whose coordinates are Euler parameters; "
                 "only its speeds can be small",

@@ -14,6 +14,12 @@ Method (independent of the generator's Kane/Sayers recursion and symbolic engine
   term by complex-step differentiation of W along q' (exact to rounding: no subtraction).
   `udot_analytic` computes u' a second way (alpha . b_k, and a . b_k + v . (omega x b_k)) for
   the self-tests.
+* A joint with Euler parameters (coordinates="euler") has the same speeds; its state holds four
+  parameters e in place of the three angles. The reference takes the angles of e (scipy's
+  Rotation, which normalises e), computes the angle model's derivatives, and gives e' as the
+  time derivative of the parameters of those angles (the product of the three axis rotations,
+  by complex step along the angle rates), scaled by |e| and signed as e: the generated e' is
+  linear in e, and the attitude that of e/|e|.
 """
 
 import numpy as np
@@ -50,6 +56,33 @@ def _rotm(axis, angle):
     if axis == 1:
         return np.array([[c, z, s], [z, o, z], [-s, z, c]])
     return np.array([[c, -s, z], [s, c, z], [z, z, o]])
+
+
+def quat_mul(a, b):
+    """Hamilton product of quaternions (scalar first); complex entries allowed."""
+    return np.array([a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+                     a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+                     a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+                     a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
+
+
+def quat_from_angles(axes, q):
+    """Euler parameters (scalar first) of rotations by q[k] about the successive body axes
+    axes[k] (0-based): the frame _rotm(a1, q1) @ _rotm(a2, q2) @ _rotm(a3, q3)."""
+    e = np.array([1.0, 0.0, 0.0, 0.0], dtype=np.result_type(np.asarray(q), float))
+    for a, qk in zip(axes, q):
+        r = np.zeros(4, e.dtype)
+        r[0], r[1 + a] = np.cos(qk / 2), np.sin(qk / 2)
+        e = quat_mul(e, r)
+    return e
+
+
+def angles_from_quat(axes, e):
+    """The angles of the sequence `axes` (0-based) of the attitude e/|e| (scipy's Rotation;
+    the middle angle in [-pi/2, pi/2] for i j k, in [0, pi] for i j i)."""
+    from scipy.spatial.transform import Rotation
+    seq = "".join("XYZ"[a] for a in axes)
+    return Rotation.from_quat([e[1], e[2], e[3], e[0]]).as_euler(seq)
 
 
 def _crm(v, m):
@@ -134,9 +167,10 @@ class _Body:
 class _StateEnv:
     """Names and kinematic functions at one state."""
 
-    def __init__(self, ref, t, q, qd, u, inp, R, r, V, local=None):
+    def __init__(self, ref, t, q, qd, u, inp, R, r, V, local=None, coords=None):
         self.ref, self.t, self.q, self.qd, self.u, self.inp = ref, t, q, qd, u, inp
         self.R, self.r, self.V, self.local = R, r, V, local or {}
+        self.coords = coords  # the state's coordinates (Euler parameters among them)
 
     def name(self, text):
         ref = self.ref
@@ -148,6 +182,8 @@ class _StateEnv:
             return ref.pmap[text]
         if text in ref.input_index:
             return self.inp[ref.input_index[text]]
+        if text in ref.euler_index and self.coords is not None:
+            return self.coords[ref.euler_index[text]]
         if text[:2] in ("q_", "u_") and text[2:] in ref.dof_index:
             i = ref.dof_index[text[2:]]
             return self.q[i] if text[0] == "q" else self.u[i]
@@ -206,11 +242,13 @@ class Reference:
         self.g = g
         self._composites()
         self._speed_kinds()
-        # start values: <initial>, evaluated with the parameters, else 0
-        names = self.state_names()
-        self.x_start = np.zeros(2 * self.n)
+        self._coordinates()
+        # start values: <initial>, evaluated with the parameters, else 0 (angles of Euler joints)
+        names = self.angle_state_names()
+        xa = np.zeros(2 * self.n)
         for sname, tree in m.initial:
-            self.x_start[names.index(sname)] = _const(tree, self.pmap, f"initial {sname}")
+            xa[names.index(sname)] = _const(tree, self.pmap, f"initial {sname}")
+        self.x_start = self.from_angles(xa)
         self.loads = [(ld, ex.compile_expr(ld.expr)) for ld in m.loads]
         self._outputs = [(o.name, ex.compile_expr(o.expr)) for o in m.outputs]
         for ld in m.loads:  # resolve points now, so errors show at construction
@@ -218,6 +256,57 @@ class Reference:
                 self.point(ld.point)
             if ld.point2:
                 self.point(ld.point2)
+
+    # --- coordinates: angles, or Euler parameters ------------------------------------------
+
+    def _coordinates(self):
+        """The state's coordinates in the generator's order: one per dof, the four Euler
+        parameters q_<body>_e0..e3 in place of an Euler joint's three angles."""
+        m = self.model
+        self.euler = [i for i, b in enumerate(m.bodies) if b.euler]
+        self.coord_names, self.coord_of, self.euler_coords = [], [], {}
+        for i, d in enumerate(m.dofs):
+            b = m.bodies[d.body]
+            if b.euler and d.rotation:
+                if d.slot == 0:
+                    self.euler_coords[d.body] = list(range(len(self.coord_names),
+                                                           len(self.coord_names) + 4))
+                    for k in range(4):
+                        self.coord_names.append(f"q_{b.name}_e{k}")
+                        self.coord_of.append(None)
+            else:
+                self.coord_names.append(f"q_{d.name}")
+                self.coord_of.append(i)
+        self.euler_index = {nm: k for k, nm in enumerate(self.coord_names)
+                            if self.coord_of[k] is None}
+        self.nq = len(self.coord_names)
+        self.nx = self.nq + self.n
+
+    def from_angles(self, xa):
+        """A state (coordinates, u) from one with every joint's angles (q, u)."""
+        xa = np.asarray(xa, float)
+        if not self.euler:
+            return xa.copy()
+        q = np.array([xa[i] if i is not None else 0.0 for i in self.coord_of])
+        for bi, ks in self.euler_coords.items():
+            b = self.bodies[bi]
+            q[ks] = quat_from_angles(b.axes, xa[b.rot_dofs])
+        return np.concatenate([q, xa[self.n:]])
+
+    def to_angles(self, x):
+        """The state with every joint's angles, from one in the coordinates (x itself when no
+        joint has Euler parameters)."""
+        x = np.asarray(x, float)
+        if not self.euler or len(x) != self.nx:
+            return x
+        qa = np.zeros(self.n)
+        for k, i in enumerate(self.coord_of):
+            if i is not None:
+                qa[i] = x[k]
+        for bi, ks in self.euler_coords.items():
+            b = self.bodies[bi]
+            qa[b.rot_dofs] = angles_from_quat(b.axes, x[ks])
+        return np.concatenate([qa, x[self.nq:]])
 
     # --- constants ------------------------------------------------------------------------
 
@@ -547,10 +636,27 @@ class Reference:
         return q, qd, qdd, fr, W
 
     def derivatives(self, t, x, inp=None):
-        """dx = (q', u') at state x = (q, u)."""
+        """dx = (q', u') at state x = (q, u) (q the coordinates, Euler parameters among them)."""
+        if self.euler and len(x) == self.nx:
+            return self._euler_derivatives(t, np.asarray(x, float), inp)
         q, qd, qdd, fr, W = self.accelerations(t, x, inp)
         udot = W @ qdd + self.wdot_qd(q, qd)
         return np.concatenate([qd, udot])
+
+    def _euler_derivatives(self, t, x, inp):
+        xa = self.to_angles(x)
+        da = self.derivatives(t, xa, inp)
+        qd = da[:self.n]
+        dq = np.array([qd[i] if i is not None else 0.0 for i in self.coord_of])
+        for bi, ks in self.euler_coords.items():
+            b = self.bodies[bi]
+            e = x[ks]
+            qa, qda = xa[b.rot_dofs], qd[b.rot_dofs]
+            eh = quat_from_angles(b.axes, qa)
+            sign = 1.0 if eh @ e >= 0 else -1.0
+            de = quat_from_angles(b.axes, qa + 1j * _CS_STEP * qda).imag / _CS_STEP
+            dq[ks] = sign * np.sqrt(e @ e) * de
+        return np.concatenate([dq, da[self.n:]])
 
     def udot_analytic(self, t, x, inp=None):
         """u' from the body accelerations (a second, independent route to u')."""
@@ -584,11 +690,13 @@ class Reference:
 
     def state_env(self, t, x, inp=None):
         x = np.asarray(x, float)
+        coords = x[:self.nq] if self.euler and len(x) == self.nx else None
+        x = self.to_angles(x)
         q, u = x[:self.n], x[self.n:]
         fr = self.frames(q)
         qd = np.linalg.solve(self.speed_matrix(q, fr), u)
         V = self.velocities(fr[2], qd)
-        return _StateEnv(self, t, q, qd, u, self._inputs(inp), fr[0], fr[1], V)
+        return _StateEnv(self, t, q, qd, u, self._inputs(inp), fr[0], fr[1], V, coords=coords)
 
     def outputs(self, t, x, inp=None):
         env = self.state_env(t, x, inp)
@@ -613,7 +721,7 @@ class Reference:
         return T
 
     def gravity_potential(self, x):
-        q = np.asarray(x, float)[:self.n]
+        q = self.to_angles(x)[:self.n]
         R, r, _ = self.frames(q)
         return -sum(b.mass * (self.g @ (r[i] + R[i] @ b.cm)) for i, b in enumerate(self.bodies))
 
@@ -628,5 +736,10 @@ class Reference:
     # --- names ----------------------------------------------------------------------------
 
     def state_names(self):
+        """The states as the generator lays them out: the coordinates, then the speeds."""
+        return self.coord_names + [f"u_{d.name}" for d in self.model.dofs]
+
+    def angle_state_names(self):
+        """The states with every joint's angles: q_<dof>, then u_<dof>."""
         m = self.model
         return [f"q_{d.name}" for d in m.dofs] + [f"u_{d.name}" for d in m.dofs]

@@ -48,6 +48,7 @@ class Body:
     rot_axes: list = field(default_factory=list)  # 0-based
     rot: tuple = None                # d_rot tree or None
     ref: tuple = None                # d_ref tree or None
+    euler: bool = False              # coordinates="euler": four Euler parameters
     children: list = field(default_factory=list)
 
 
@@ -138,7 +139,7 @@ _KNOWN = {
     "gravity": {"vector"},
     "body": {"name", "parent", "mass", "cm", "inertia", "joint", "description"},
     "translation": {"dof", "direction"},
-    "rotation": {"dofs", "axes", "rot", "ref"},
+    "rotation": {"dofs", "axes", "rot", "ref", "coordinates"},
     "point": {"name", "body", "at", "description"},
     "force": {"name", "body", "point", "vector", "reaction", "description"},
     "lineforce": {"name", "point1", "point2", "magnitude", "description"},
@@ -235,6 +236,11 @@ def _read(root, path):
                     b.rot_dofs.append(len(dofs))
                     dofs.append(Dof(n, idx, True, k))
                 b.rot_axes = axes
+                coords = _attr(r, "coordinates", "angles")
+                if coords not in ("angles", "euler") or (coords == "euler" and len(axes) != 3):
+                    raise ModelError(f"body {name!r}: coordinates is 'angles', or 'euler' with 3 "
+                                     "rotations")
+                b.euler = coords == "euler"
                 rot, ref = _attr(r, "rot"), _attr(r, "ref")
                 b.rot = _expr(rot) if rot is not None else None
                 b.ref = _expr(ref) if ref is not None else None
