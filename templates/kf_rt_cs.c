@@ -844,6 +844,10 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
   return fmi2OK;
 }
 
+#ifndef KF_PROJECT_TOL
+#define KF_PROJECT_TOL 1e-6
+#endif
+
 /* ---- Co-Simulation functions ----------------------------------------------------------- */
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
@@ -879,8 +883,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
   m->new_inputs = 0;
   m->cv_msg_status = fmi2Error;
   if (st == fmi2OK) {
-    /* the model's projection (Euler parameters to unit norm): CVODE restarts from it */
-    if (kf_project(m->x, m->rtol)) {
+    /* the model's projection (Euler parameters to unit norm) once the states have drifted by
+     * more than KF_PROJECT_TOL or 1000 rtol: the equations do not depend on the drift, and
+     * CVODE restarts from the projected states, which costs it its order and step size */
+    if (kf_project(m->x, fmax(KF_PROJECT_TOL, 1e3 * m->rtol))) {
       kfrt_touch(m);
       m->cv_reinit = 1;
       m->cv_inputs_only = 0;

@@ -863,6 +863,7 @@ void emit_vartable_for_model(emit_vartable* t, base_arena* arena, const mb_syste
   t->stop_time = m->stop_time;
   t->tolerance = m->tolerance;
   t->step_size = m->step_size;
+  t->needs_completed_step = s->nsing > 0;
   char name[200], desc[300];
   for (int k = 0; k < s->nq; k++) {
     const mdl_coord* q = &m->coords[k];

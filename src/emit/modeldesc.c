@@ -95,8 +95,14 @@ static void md_deps(md_writer* m, const emit_vartable* t, const emit_var* v, int
   base_buf_free(&b);
 }
 
-static void md_capabilities(md_writer* m, int cs) {
-#define KF_MD_ATTR_(name, value) md_attr(m, name, value);
+/* a model whose states have margins to singular attitudes (kf_margins) needs
+ * fmi2CompletedIntegratorStep: that is where Model Exchange checks them */
+static void md_capabilities(md_writer* m, int cs, int needs_completed_step) {
+#define KF_MD_ATTR_(name, value)                                                     \
+  md_attr(m, name,                                                                   \
+          needs_completed_step && !strcmp(name, "completedIntegratorStepNotNeeded") \
+              ? "false"                                                              \
+              : value);
   if (cs) {
     KF_CS_CAPABILITIES(KF_MD_ATTR_)
   } else {
@@ -265,12 +271,12 @@ base_code emit_modeldesc_write_sources(base_buf* out, base_diags* diags, const e
 
   md_start(&m, "ModelExchange");
   md_attr(&m, "modelIdentifier", t->model_identifier);
-  md_capabilities(&m, 0);
+  md_capabilities(&m, 0, t->needs_completed_step);
   md_source_files(&m, source_files, nsource_files);
   md_end(&m);
   md_start(&m, "CoSimulation");
   md_attr(&m, "modelIdentifier", t->model_identifier);
-  md_capabilities(&m, 1);
+  md_capabilities(&m, 1, 0);
   md_source_files(&m, source_files, nsource_files);
   md_end(&m);
 

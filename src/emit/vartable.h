@@ -100,6 +100,7 @@ typedef struct {
   const char* description;      /* NULL: none */
   const char* generation_tool;  /* "kanefmu <version>" */
   int n_event_indicators;
+  int needs_completed_step; /* ME: the runtime checks the states at fmi2CompletedIntegratorStep */
   int has_experiment;
   double start_time, stop_time, tolerance, step_size; /* step_size <= 0: not written */
 

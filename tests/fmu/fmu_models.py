@@ -55,6 +55,8 @@ class Case:
         self.path = Path(path)
         self.r = r if r is not None else ref.load(path)
         self.x0 = np.asarray(x0, float)
+        if self.r.euler and len(self.x0) == 2 * self.r.n:  # angles given: Euler parameters
+            self.x0 = self.r.from_angles(self.x0)
         self.inputs = np.asarray(inputs, float)
         self.t_end = float(t_end)
 

@@ -24,6 +24,7 @@ ALL = {
     "top": MODELS / "top" / "top.xml",
     "satellite": MODELS / "satellite" / "satellite.xml",
     "satellite_small": MODELS / "satellite" / "satellite_small.xml",
+    "satellite_euler": MODELS / "satellite" / "satellite_euler.xml",
     "car": MODELS / "car" / "car.xml",
 }
 
@@ -55,6 +56,12 @@ def sample(name, r, rng):
         x = random_state(r, rng, 1.0, 1.0, q_ranges, u_ranges)
     else:
         raise KeyError(name)
+    if r.euler:
+        # Euler parameters of the sampled angles, scaled off the unit sphere: the equations
+        # use e/|e|, as an importer's integrator drifting in |e| needs
+        x = r.from_angles(x)
+        for ks in r.euler_coords.values():
+            x[ks] *= rng.uniform(0.5, 2.0)
     ranges = {"T": 2.0, "Tclock": 5.0, "Tcamera": 5.0, "steer": 0.1, "Tdrive": 300.0}
     inp = np.array([rng.uniform(-ranges[i.name], ranges[i.name]) for i in r.model.inputs])
     return x, inp
@@ -100,4 +107,4 @@ class Built:
 def state_map(g, r):
     """x_generated = x_reference[perm] (identity when the generated names are not q_/u_ names)."""
     perm = generated.state_permutation(g.state_names, r.state_names())
-    return np.arange(2 * r.n) if perm is None else perm
+    return np.arange(r.nx) if perm is None else perm

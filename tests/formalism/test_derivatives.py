@@ -37,7 +37,7 @@ def test_layout(built):
     """Sizes, names and start values agree with the model file."""
     for name, path in ALL.items():
         g, r = built(name), ref.load(path)
-        assert (g.nx, g.np, g.ni, g.ny) == (2 * r.n, len(r.p), len(r.input_start),
+        assert (g.nx, g.np, g.ni, g.ny) == (r.nx, len(r.p), len(r.input_start),
                                             len(r.model.outputs)), name
         assert g.param_names == [p.name for p in r.model.params], name
         assert g.input_names == [i.name for i in r.model.inputs], name

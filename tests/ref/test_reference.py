@@ -454,4 +454,4 @@ def test_parallel_frames_and_start_values():
     assert np.array_equal(r.x_start, [0.0, 0.5, -2.0, 0.0])
     for m in sorted(MODELS.glob("*/*.xml")):  # every shipped start value is read
         rr = ref.load(m)
-        assert rr.x_start.shape == (2 * rr.n,)
+        assert rr.x_start.shape == (rr.nx,)
