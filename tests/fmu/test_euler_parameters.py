@@ -144,10 +144,11 @@ def test_euler_parameters_through_the_singularity(fmus, reference, kind):
 
 def test_model_exchange_is_indifferent_to_the_norm(fmus, reference):
     """ME started with e scaled by 2 (an importer's integrator drifting off the unit sphere, in
-    the extreme): the equations use e/|e|, so the attitude and rates are the same; |e| stays 2"""
+    the extreme): the equations use e/|e|, so the attitude, its angles (the outputs) and the
+    rates are the same; |e| stays 2"""
     res, x = run(fmus["euler"][0], "ModelExchange", start_values(reference["y0"], 2.0))
-    err_R, err_w, _ = check_against_reference(reference, res, x)
-    assert err_R < TOL and err_w < TOL
+    err_R, err_w, err_a = check_against_reference(reference, res, x)
+    assert err_R < TOL and err_w < TOL and err_a < 1e-6
     assert np.abs(np.linalg.norm(x[:, :4], axis=1) - 2.0).max() < 1e-7
 
 

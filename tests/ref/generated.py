@@ -153,6 +153,23 @@ class Compiled:
         self.lib.kf_event_indicators(*self._args(t, x, p, inp), out)
         return _out(out, self.nz)
 
+    def margins(self, x):
+        """kf_margins: the distance of each 3-angle joint to its singular attitude"""
+        n = ctypes.c_int.in_dll(self.lib, "kf_nm").value
+        out = (ctypes.c_double * max(n, 1))()
+        self.lib.kf_margins.argtypes = [_D, _D]
+        self.lib.kf_margins.restype = None
+        self.lib.kf_margins(_arr(x, self.nx), out)
+        return _out(out, n)
+
+    def project(self, x, tol):
+        """kf_project: (whether it changed x, the projected x)"""
+        buf = _arr(x, self.nx)
+        self.lib.kf_project.argtypes = [_D, ctypes.c_double]
+        self.lib.kf_project.restype = ctypes.c_int
+        changed = self.lib.kf_project(buf, tol)
+        return changed, _out(buf, self.nx)
+
     def jac_derivatives(self, t, x, p=None, inp=None):
         """(df/dx, df/din) as (nx, nx) and (nx, ni) arrays."""
         a = (ctypes.c_double * max(self.nx * self.nx, 1))()
