@@ -191,7 +191,53 @@ static void test_double_pendulum(void) {
   base_diags_free(&d);
 }
 
+/* a free body with Euler parameters: nq = n + 1, e' = E(e) w / 2 of the raw parameters, the
+ * angles q_<dof> of e/|e|, no singular margins; with angles, one margin |cos q2| */
+static void test_euler_parameters(void) {
+  static const char* const text[2] = {
+      "<model name='e'><body name='B' parent='N' mass='1' inertia='1, 2, 3, 0, 0, 0'>"
+      "<rotation dofs='a b c' axes='1 2 3' coordinates='euler'/></body>"
+      "<output name='ya' value='q_a'/><output name='yb' value='q_b'/>"
+      "<output name='yc' value='q_c'/></model>",
+      "<model name='e'><body name='B' parent='N' mass='1' inertia='1, 2, 3, 0, 0, 0'>"
+      "<rotation dofs='a b c' axes='1 2 3'/></body></model>"};
+  for (int v = 0; v < 2; v++) {
+    base_diags d = {0};
+    mdl_model* m = mdl_read_string(text[v], "e.xml", &d);
+    mb_system* s = m ? mb_formulate(m, &d) : NULL;
+    CHECK(s != NULL);
+    if (!s) {
+      base_diags_print(&d, stderr);
+      base_diags_free(&d);
+      mdl_free(m);
+      continue;
+    }
+    CHECK(s->n == 3 && s->nq == (v == 0 ? 4 : 3) && s->nsing == v);
+    /* |e| = 2, attitude: 0.3 about axis 1, then 0.2 about 2, then -0.1 about 3 */
+    double ang[3] = {0.3, 0.2, -0.1}, e[4], p[1], u[3] = {0.5, -0.7, 0.9};
+    mdl_euler_from_angles((const int[]){1, 2, 3}, ang, e);
+    for (int k = 0; k < 4; k++) e[k] *= 2.0;
+    sym_env env = env_of(m, p, v == 0 ? e : ang, u);
+    if (v == 0) {
+      double want[4] = {-(e[1] * u[0] + e[2] * u[1] + e[3] * u[2]) / 2,
+                        (e[0] * u[0] + e[2] * u[2] - e[3] * u[1]) / 2,
+                        (e[0] * u[1] + e[3] * u[0] - e[1] * u[2]) / 2,
+                        (e[0] * u[2] + e[1] * u[1] - e[2] * u[0]) / 2};
+      for (int k = 0; k < 4; k++) CHECK_NEAR(sym_eval(s->ctx, s->qdot[k], &env), want[k], 1e-15);
+      for (int k = 0; k < 3; k++) CHECK_NEAR(sym_eval(s->ctx, s->outputs[k], &env), ang[k], 1e-15);
+    } else {
+      CHECK_NEAR(sym_eval(s->ctx, s->sing[0], &env), cos(0.2), 1e-15);
+    }
+    /* Euler's equations: u1' = (I2 - I3) u2 u3 / I1 */
+    CHECK_NEAR(sym_eval(s->ctx, s->udot[0], &env), (2.0 - 3.0) * u[1] * u[2] / 1.0, 1e-14);
+    mb_free(s);
+    mdl_free(m);
+    base_diags_free(&d);
+  }
+}
+
 int main(void) {
+  test_euler_parameters();
   test_spacecraft();
   test_double_pendulum();
   CHECK_DONE();

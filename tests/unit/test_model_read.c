@@ -536,7 +536,70 @@ static void test_satellite(void) {
   base_diags_free(&d);
 }
 
+/* coordinates="euler": four coordinates q_<body>_e0..e3 for the three angles, started from the
+ * angles' initial values; the errors of the attribute */
+static void test_euler_coordinates(void) {
+#define EBODY(extra)                                                                  \
+  "  <body name='B' parent='N' mass='1' inertia='1, 2, 3, 0, 0, 0'>\n"                 \
+  "    <translation dof='x' direction='N.x'/>\n"                                     \
+  "    <rotation dofs='a b c' axes='1 2 3' coordinates='euler'/>\n  </body>\n" extra
+  base_diags d = {0};
+  mdl_model* m = mdl_read_string(MODEL(EBODY("  <initial name='q_a' value='0.5'/>\n"
+                                             "  <initial name='q_x' value='2'/>\n"
+                                             "  <nominal name='u_a' value='3'/>\n"
+                                             "  <output name='y' value='q_B_e1 + q_b'/>\n")),
+                                 "t.xml", &d);
+  CHECK(m && d.nerrors == 0);
+  if (m) {
+    CHECK(m->ndofs == 4 && m->ncoords == 5 && m->bodies[0].euler);
+    CHECK(strcmp(m->coords[0].name, "q_x") == 0 && m->coords[0].euler == -1);
+    for (int k = 0; k < 4; k++) {
+      char want[16];
+      snprintf(want, sizeof want, "q_B_e%d", k);
+      CHECK(strcmp(m->coords[1 + k].name, want) == 0 && m->coords[1 + k].euler == k &&
+            m->coords[1 + k].dof == m->bodies[0].rot_dof[0]);
+    }
+    CHECK(m->dof_coord[0] == 0 && m->dof_coord[1] == 1 && m->dof_coord[3] == 1);
+    /* a rotation by 0.5 about axis 1: e = (cos 0.25, sin 0.25, 0, 0) */
+    CHECK(m->coord_start[0] == 2.0);
+    CHECK(fabs(m->coord_start[1] - cos(0.25)) < 1e-16 && fabs(m->coord_start[2] - sin(0.25)) < 1e-16);
+    CHECK(m->coord_start[3] == 0.0 && m->coord_start[4] == 0.0);
+    for (int k = 1; k < 5; k++) CHECK(m->coord_nominal[k] == 1.0);
+    CHECK(m->coord_nominal[0] == 2.0 && mdl_state_nominal(m, 1, 1) == 3.0);
+    const mdl_ast* y = m->outputs[0].expr;
+    CHECK(y->kind == MDL_ADD && y->a[0]->ref == MDL_REF_EULER && y->a[0]->index == 2 &&
+          y->a[1]->ref == MDL_REF_COORD);
+  }
+  mdl_free(m);
+  base_diags_free(&d);
+  /* the product of the three axis rotations */
+  double e[4];
+  mdl_euler_from_angles((const int[]){3, 1, 3}, (const double[]){0.4, 0.0, -0.4}, e);
+  CHECK(fabs(e[0] - 1.0) < 1e-16 && fabs(e[1]) + fabs(e[2]) + fabs(e[3]) < 1e-16);
+  mdl_euler_from_angles((const int[]){1, 2, 3}, (const double[]){0.0, 1.0, 0.0}, e);
+  CHECK(fabs(e[0] - cos(0.5)) < 1e-16 && fabs(e[2] - sin(0.5)) < 1e-16);
+
+  EXPECT_ERROR(MODEL("  <body name='B' parent='N'><rotation dofs='a' axes='1' coordinates='euler'/>"
+                     "</body>\n"),
+               "euler'/>", "rotation of body 'B' has 1 dof; coordinates=\"euler\" (Euler "
+               "parameters) needs a joint of 3 rotations");
+  EXPECT_ERROR(MODEL("  <body name='B' parent='N'><rotation dofs='a b c' axes='1 2 3' "
+                     "coordinates='quaternion'/></body>\n"),
+               "quaternion'", "coordinates of <rotation>: [facet 'enumeration'] The value "
+               "'quaternion' is not an element of the set {'angles', 'euler'}");
+  EXPECT_ERROR(MODEL(EBODY("  <parameter name='q_B_e2' value='1'/>\n")), "q_B_e2' value",
+               "duplicate name 'q_B_e2': already an Euler parameter (line 4)");
+  EXPECT_ERROR(MODEL(EBODY("  <nominal name='q_b' value='0.1'/>\n")), "q_b'",
+               "nominal: 'q_b' is an angle of body 'B', whose coordinates are Euler parameters");
+  EXPECT_ERROR(MODEL(EBODY("  <small names='u_a q_c'/>\n")), "q_c'",
+               "small: 'q_c' is an angle of body 'B', whose coordinates are Euler parameters");
+  EXPECT_ERROR(MODEL(EBODY("  <initial name='q_B_e0' value='1'/>\n")), "q_B_e0'",
+               "'q_B_e0' is an Euler parameter");
+#undef EBODY
+}
+
 int main(void) {
+  test_euler_coordinates();
   test_xml_and_schema();
   test_names_and_parents();
   test_joints();
