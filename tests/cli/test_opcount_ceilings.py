@@ -56,3 +56,16 @@ def test_spacecraft_beats_the_papers_autosim_figures(kanefmu):
     s = stats(kanefmu, MODELS / "satellite" / "satellite.xml")
     assert s["adds"] <= PAPER_AUTOSIM_FULL[0]
     assert s["muls_divs_funs"] <= PAPER_AUTOSIM_FULL[1]
+
+
+def test_euler_parameter_spacecraft_within_1_3_of_the_angles(kanefmu):
+    """issue 11: the spacecraft with the bus attitude in Euler parameters (no singular attitude;
+    four coordinates for three speeds, the rotation from e/|e|) costs at most 1.3 times the
+    operations of its derivative with angles"""
+    ang = stats(kanefmu, MODELS / "satellite" / "satellite.xml")
+    eul = stats(kanefmu, MODELS / "satellite" / "satellite_euler.xml")
+    total = lambda s: s["adds"] + s["muls_divs_funs"]  # noqa: E731
+    assert eul["dof"] == ang["dof"] == 10
+    ratio = total(eul) / total(ang)
+    print(f"Euler parameters {total(eul)} ops, angles {total(ang)}: {ratio:.3f}x")
+    assert ratio <= 1.3
