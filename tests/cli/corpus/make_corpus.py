@@ -59,6 +59,14 @@ CASES = [
     ("schema_missing_name", model('  @@<parameter value="1"/>'), "name"),
     ("schema_bad_name", model('  <parameter name="@@1a" value="1"/>'), "1a"),
     ("schema_bad_axes", model(body("", '<rotation dofs="h2" axes="@@4"/>')), "4"),
+    ("schema_bad_coordinates", model(body("", '<rotation dofs="a b c" axes="1 2 3" '
+                                              'coordinates="@@quaternions"/>')), "quaternions"),
+    ("euler_one_rotation", model(body("", '<rotation dofs="h2" axes="1" coordinates="@@euler"/>')),
+     "coordinates=\"euler\" (Euler parameters) needs a joint of 3 rotations"),
+    ("euler_nominal_of_an_angle", model(body("", '<rotation dofs="a b c" axes="1 2 3" '
+                                                 'coordinates="euler"/>'),
+                                        '  <nominal name="@@q_b" value="0.1"/>'),
+     "'q_b' is an angle of body 'b', whose coordinates are Euler parameters"),
     ("schema_translation_dofs", model(body("", '<translation @@dofs="x" direction="arm.x"/>')),
      "has no attribute 'dofs'"),
     ("schema_input_start", model('  <input name="u1" start="@@abc"/>'), "abc"),

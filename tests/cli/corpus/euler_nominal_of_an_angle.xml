@@ -1,0 +1,10 @@
+<?xml version="1.0"?>
+<model name="t">
+  <body name="arm" parent="N" mass="1" cm="0, 0, -1" inertia="1, 1, 1, 0, 0, 0">
+    <rotation dofs="h" axes="1"/>
+  </body>
+  <body name="b" parent="arm" mass="1" inertia="1, 1, 1, 0, 0, 0" >
+    <rotation dofs="a b c" axes="1 2 3" coordinates="euler"/>
+  </body>
+  <nominal name="q_b" value="0.1"/>
+</model>
