@@ -88,16 +88,23 @@ static void setup_geometry(mb_work* w, int b) {
   }
 }
 
-/* rows of the rotation given by Euler parameters e (of any norm: the matrix is that of e/|e|):
- * row r holds the components of the body's axis r in the parent's basis */
-static void euler_rows(mb_work* w, sym_expr* const e[4], sym_expr* R[9]) {
+/* rows of the rotation given by Euler parameters e0 (of any norm: the matrix is that of the
+ * normalised e = e0/|e0|): row r holds the components of the body's axis r in the parent's
+ * basis. Normalising first costs a square root and a divide; dividing the nine quadratic
+ * entries by |e0|^2 instead cost nine divides (the tape does not share the reciprocal). */
+static void euler_rows(mb_work* w, sym_expr* const e0[4], sym_expr* R[9]) {
   sym_expr* sq[4];
+  for (int k = 0; k < 4; k++) sq[k] = sym_powi(CTX, e0[k], 2);
+  sym_expr* r =
+      sym_interm(CTX, sym_fun1(CTX, SYM_SQRT, sym_div(CTX, sym_one(CTX), sym_addn(CTX, 4, sq))));
+  sym_expr* e[4];
+  for (int k = 0; k < 4; k++) e[k] = sym_interm(CTX, sym_mul(CTX, e0[k], r));
+  sym_expr* s2 = sym_num(CTX, 2.0);
   for (int k = 0; k < 4; k++) sq[k] = sym_powi(CTX, e[k], 2);
-  sym_expr* s2 = sym_interm(CTX, sym_div(CTX, sym_num(CTX, 2.0), sym_addn(CTX, 4, sq)));
   for (int i = 0; i < 3; i++) {
     int j = (i + 1) % 3, k = (i + 2) % 3;
-    /* Q = C(e/|e|), Q v_B = v_A: Q_ii = 1 - 2 (e_j^2 + e_k^2) / |e|^2, Q_ij = 2 (e_i e_j -
-     * e0 e_k) / |e|^2, Q_ji = 2 (e_i e_j + e0 e_k) / |e|^2; R is its transpose */
+    /* Q = C(e), Q v_B = v_A: Q_ii = 1 - 2 (e_j^2 + e_k^2), Q_ij = 2 (e_i e_j - e0 e_k),
+     * Q_ji = 2 (e_i e_j + e0 e_k); R is its transpose */
     R[4 * i] = sym_sub(CTX, sym_one(CTX), sym_mul(CTX, s2, sym_add(CTX, sq[j + 1], sq[k + 1])));
     sym_expr* ij = sym_mul(CTX, e[i + 1], e[j + 1]), *ok = sym_mul(CTX, e[0], e[k + 1]);
     R[3 * j + i] = sym_interm(CTX, sym_mul(CTX, s2, sym_sub(CTX, ij, ok)));

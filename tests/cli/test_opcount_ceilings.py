@@ -20,7 +20,7 @@ MODELS = Path(__file__).resolve().parents[2] / "models"
 CEILINGS = {
     "satellite": (508, 733),
     "satellite_small": (433, 567),
-    "satellite_euler": (523, 753),
+    "satellite_euler": (524, 753),
     "car": (386, 537),
     "chain10": (2761, 3201),
     "double_pendulum_3d": (76, 107),

@@ -11,6 +11,7 @@ no code with the generator or tests/ref.
 
 import shutil
 import subprocess
+import warnings
 import zipfile
 
 import numpy as np
@@ -58,6 +59,14 @@ def quat(q):
     return np.array([w, x, y, z])
 
 
+def angles(R):
+    """1-2-3 angles of rotation matrices (scipy's; at the singular attitude, where the first
+    and third are not defined, it warns and sets the third to 0)"""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return Rotation.from_matrix(R).as_euler("XYZ")
+
+
 def matrix(e):
     """rotation matrix (columns: body axes in N) of e/|e|, e scalar first"""
     e = np.asarray(e, float)
@@ -97,7 +106,7 @@ def test_the_scene_passes_the_singular_attitude(reference):
     """the reference goes through q2 = 90 deg at T_SING (to its tolerance), tumbling about the
     unstable intermediate axis"""
     t = np.linspace(0.0, T_END, 30001)
-    ang = Rotation.from_matrix(matrix(reference["sol"](t)[:4].T)).as_euler("XYZ")
+    ang = angles(matrix(reference["sol"](t)[:4].T))
     margin = np.abs(np.cos(ang[:, 1]))
     assert margin.min() < 1e-6 and abs(t[margin.argmin()] - T_SING) < 1e-3
     assert np.abs(np.cos(ang[0, 1])) > 0.2 and np.abs(np.cos(ang[-1, 1])) > 0.2
@@ -125,7 +134,7 @@ def check_against_reference(reference, res, x):
     err_w = np.abs(x[:, 4:7] - y[:, 4:]).max()
     # the outputs q_x q_y q_z: the 1-2-3 angles of the same attitude (scipy's, away from the
     # singular instant where the first and third are not defined)
-    ang = Rotation.from_matrix(matrix(y[:, :4])).as_euler("XYZ")
+    ang = angles(matrix(y[:, :4]))
     away = np.abs(np.cos(ang[:, 1])) > 1e-3
     err_a = np.abs(x[away, 7:] - ang[away]).max()
     assert np.all(np.isfinite(x))
