@@ -16,8 +16,10 @@ import zipfile
 
 import numpy as np
 import pytest
-from fmpy import read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Warning
+from fmpy import calloc, free, read_model_description, simulate_fmu
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE,
+                       fmi2Warning)
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
@@ -172,6 +174,30 @@ def test_co_simulation_projects_onto_the_unit_sphere(fmus, reference):
     assert err_R < TOL and err_w < TOL
 
 
+def recording_callbacks(messages):
+    """FMI callbacks whose logger appends (status, message) to `messages`. The runtime hands
+    the logger a formatted message, so no native proxy is needed: fmpy's simulate_fmu(logger=)
+    installs one that keeps the Python logger in a process-wide slot, which dangles once the
+    run is over and crashed a later test's FMU when it logged (test_sweep)."""
+    def logger(env, name, status, category, message):
+        messages.append((status, message.decode()))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    return cb
+
+
+def instance(fmu, unzip, kind, cb, name):
+    md = read_model_description(str(fmu))
+    cls, ident = ((FMU2Slave, md.coSimulation.modelIdentifier) if kind == "CoSimulation"
+                  else (FMU2Model, md.modelExchange.modelIdentifier))
+    f = cls(guid=md.guid, unzipDirectory=str(unzip), modelIdentifier=ident, instanceName=name)
+    f.instantiate(callbacks=cb, loggingOn=True)
+    return md, f
+
+
 def angle_start(y0):
     q = Rotation.from_matrix(matrix(y0[:4])).as_euler("XYZ")
     sv = {f"q_{a}": float(q[k]) for k, a in enumerate("xyz")}
@@ -188,21 +214,20 @@ def test_angles_warn_once_per_crossing(fmus, reference, kind):
     """the angle version through the same scene: one warning through the logger when the
     second angle comes within 5 deg of 90 deg (once per entry), and no NaN"""
     messages = []
-
-    def logger(env, name, status, category, message):
-        messages.append((status, message.decode()))
-
+    cb = recording_callbacks(messages)
+    md, f = instance(*fmus["angles"], kind, cb, "warn")
     names = ["q_x", "q_y", "q_z", "u_x", "u_y", "u_z", "ax", "ay", "az"]
     try:
-        res = simulate_fmu(str(fmus["angles"][0]), fmi_type=kind, stop_time=T_END,
+        res = simulate_fmu(str(fmus["angles"][1]), fmi_type=kind, stop_time=T_END,
                            output_interval=DT, relative_tolerance=1e-10,
                            start_values=angle_start(reference["y0"]), output=names,
-                           logger=logger, debug_logging=True)
+                           model_description=md, fmu_instance=f, terminate=False)
     except RuntimeError as exc:
         # ME: fmpy's CVODE cannot integrate the angles through the exact singular attitude
         # (q_x' and q_z' are 0/0 there); the importer gives up, the FMU warned before
         assert kind == "ModelExchange" and "mxstep" in str(exc), exc
         res = None
+    f.freeInstance()
     if res is not None:
         x = np.array([res[n] for n in names]).T
         assert np.all(np.isfinite(x))
@@ -219,26 +244,13 @@ def test_angles_warn_once_per_crossing(fmus, reference, kind):
 def test_exactly_at_ninety_degrees_never_nan(fmus):
     """the angle version at q_y = pi/2 exactly (cos q_y = 6e-17): ME derivatives are finite or
     refused with a status; a CS step from there is finite or discarded, never NaN"""
-    fmu, unzip = fmus["angles"]
-    md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
     messages = []
-
-    def logger(env, name, status, category, message):
-        messages.append((status, message.decode()))
-
-    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE  # noqa: E501
-    from fmpy import calloc, free
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb = recording_callbacks(messages)
     state = {"q_x": 0.3, "q_y": np.pi / 2, "q_z": -0.4, "u_x": 0.08, "u_y": 0.8, "u_z": 0.05}
-    ders = [vr[f"der(q_{a})"] for a in "xyz"] + [vr[f"der(u_{a})"] for a in "xyz"]
 
-    me = FMU2Model(guid=md.guid, unzipDirectory=str(unzip),
-                   modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me90")
-    me.instantiate(callbacks=cb, loggingOn=True)
+    md, me = instance(*fmus["angles"], "ModelExchange", cb, "me90")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    ders = [vr[f"der(q_{a})"] for a in "xyz"] + [vr[f"der(u_{a})"] for a in "xyz"]
     me.setupExperiment(startTime=0.0)
     me.enterInitializationMode()
     me.setReal([vr[k] for k in state], list(state.values()))
@@ -252,9 +264,7 @@ def test_exactly_at_ninety_degrees_never_nan(fmus):
     me.terminate()
     me.freeInstance()
 
-    cs = FMU2Slave(guid=md.guid, unzipDirectory=str(unzip),
-                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="cs90")
-    cs.instantiate(callbacks=cb, loggingOn=True)
+    _, cs = instance(*fmus["angles"], "CoSimulation", cb, "cs90")
     cs.setupExperiment(tolerance=1e-10, startTime=0.0)
     cs.enterInitializationMode()
     cs.setReal([vr[k] for k in state], list(state.values()))
