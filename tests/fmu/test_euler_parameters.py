@@ -9,6 +9,7 @@ and Euler's equations I w' = -w x I w with scipy's DOP853 at rtol 1e-13, written
 no code with the generator or tests/ref.
 """
 
+import ctypes
 import shutil
 import subprocess
 import warnings
@@ -283,3 +284,26 @@ def test_exactly_at_ninety_degrees_never_nan(fmus):
     assert len(singular_warnings(messages)) == 1, messages
     cs.terminate()
     cs.freeInstance()
+
+
+def test_warning_is_rearmed_when_the_state_leaves_the_margin(fmus):
+    """ME, states set directly: into the margin (warns), deeper in (no second warning), out to
+    1.2 times the margin and in again (not re-armed: no chatter at its edge), out past 1.5
+    times it (re-armed), in again (warns again): one warning per entry"""
+    messages = []
+    cb = recording_callbacks(messages)
+    md, me = instance(*fmus["angles"], "ModelExchange", cb, "rearm")
+    me.setupExperiment(startTime=0.0)
+    me.enterInitializationMode()
+    me.exitInitializationMode()
+    me.enterContinuousTimeMode()
+    low = np.sin(np.radians(5))
+    counts = []
+    for q2 in (1.0, np.pi / 2 - 0.8 * low, np.pi / 2 - 0.1 * low, -np.pi / 2 + 1.2 * low,
+               np.pi / 2 - 0.5 * low, 1.0, -np.pi / 2 + 0.5 * low):
+        me.setContinuousStates((ctypes.c_double * 6)(0.3, q2, -0.4, 0.0, 0.8, 0.0), 6)
+        me.completedIntegratorStep()
+        counts.append(len(singular_warnings(messages)))
+    assert counts == [0, 1, 1, 1, 1, 1, 2], counts
+    me.terminate()
+    me.freeInstance()
