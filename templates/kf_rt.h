@@ -135,6 +135,13 @@ typedef struct kf_inst {
   double ark_h;       /* its last step size, the next step's first one (0: estimate) */
   int ark_stiff;      /* solver auto: the explicit method was found too slow (stiff model) */
   long stiff_next;    /* solver auto: no stiffness check before this many Runge-Kutta steps */
+  int adams_stiff;    /* solver Adams: found stiff, BDF takes the steps (kf_rt_cs.c) */
+  int erk_warned;     /* solver ERK: the stiffness warning was given */
+  double rk4_h;       /* solver RK4: the fixed step last checked for stability (0: none) */
+  uint64_t rk4_phash; /* solver RK4: hash of the parameters at that check */
+  long check_next;    /* solver Adams / RK4: the next stability check at this many steps
+                       * (n_rk_steps for RK4, n_cv_steps for Adams) */
+  long n_cv_steps;    /* communication steps CVODE took */
   int new_inputs;     /* an input was set to a new value since the last fmi2DoStep */
   int cv_stale;       /* the Runge-Kutta solver stepped since CVODE did: CVODE must restart */
   long n_rk_steps;    /* communication steps the Runge-Kutta solver took, for tests */

@@ -216,6 +216,12 @@ void kfrt_set_start_values(kf_inst* m) {
   m->new_inputs = 0;
   m->ark_stiff = 0;
   m->stiff_next = 0;
+  m->adams_stiff = 0;
+  m->erk_warned = 0;
+  m->rk4_h = 0.0;
+  m->rk4_phash = 0;
+  m->check_next = 0;
+  m->n_cv_steps = 0;
 }
 
 /* ---- instance life cycle --------------------------------------------------------------- */
@@ -593,11 +599,11 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                  KF_SOLVER_NAME, kfrt_state_name(m->state));
       return fmi2Error;
     }
-    if (value[i] < KF_SOLVER_BDF || value[i] > KF_SOLVER_DIRK) {
+    if (value[i] < KF_SOLVER_BDF || value[i] > KF_SOLVER_RK4) {
       kfrt_error(m, "%s: %s = %d is not one of %d (BDF), %d (Adams), %d (automatic), "
-                 "%d (explicit Runge-Kutta), %d (implicit Runge-Kutta)", fn, KF_SOLVER_NAME,
-                 value[i], KF_SOLVER_BDF, KF_SOLVER_ADAMS, KF_SOLVER_AUTO, KF_SOLVER_ERK,
-                 KF_SOLVER_DIRK);
+                 "%d (explicit Runge-Kutta), %d (implicit Runge-Kutta), %d (fixed-step RK4)",
+                 fn, KF_SOLVER_NAME, value[i], KF_SOLVER_BDF, KF_SOLVER_ADAMS, KF_SOLVER_AUTO,
+                 KF_SOLVER_ERK, KF_SOLVER_DIRK, KF_SOLVER_RK4);
       return fmi2Error;
     }
   }

@@ -171,6 +171,12 @@ static void fill_abstol(const kf_inst* m, double* atol) {
   }
 }
 
+/* the CVODE method: Adams when solver.method asks for it and the model was not found stiff
+ * for it (adams_check), else BDF */
+static int cv_method(const kf_inst* m) {
+  return m->solver == KF_SOLVER_ADAMS && !m->adams_stiff ? KF_SOLVER_ADAMS : KF_SOLVER_BDF;
+}
+
 /* CVODE for the instance's current solver, tolerance, time and states */
 static int cv_create(kf_inst* m) {
   m->jac_cached = 0;
@@ -185,9 +191,9 @@ static int cv_create(kf_inst* m) {
     return 0;
   }
   fill_abstol(m, NV_DATA_S(m->abstol));
-  const int adams = m->solver == KF_SOLVER_ADAMS;
+  const int adams = cv_method(m) == KF_SOLVER_ADAMS;
   m->cvode = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx);
-  m->cv_solver = m->solver;
+  m->cv_solver = cv_method(m);
   if (!m->cvode) {
     kfrt_error(m, "fmi2DoStep: CVodeCreate failed");
     return 0;
@@ -228,7 +234,7 @@ static int cv_create(kf_inst* m) {
 
 /* CVODE ready to integrate on from (t, x): made, or restarted when its history is stale */
 static int cv_ready(kf_inst* m) {
-  if (m->cvode && (m->cv_solver != m->solver || m->cv_rtol != m->rtol)) kfrt_cs_forget(m);
+  if (m->cvode && (m->cv_solver != cv_method(m) || m->cv_rtol != m->rtol)) kfrt_cs_forget(m);
   if (m->cv_stale) {
     /* the Runge-Kutta solver took the steps since CVODE's last one */
     m->cv_reinit = 1;
@@ -245,7 +251,7 @@ static int cv_ready(kf_inst* m) {
     m->cv_quiet = 0;
     if (kfrt_log_on(m, KF_LOG_ALL))
       kfrt_log(m, fmi2OK, KF_LOG_ALL, "fmi2DoStep: CVODE (%s) started at t = %.17g",
-               m->solver == KF_SOLVER_ADAMS ? "Adams" : "BDF", m->t);
+               cv_method(m) == KF_SOLVER_ADAMS ? "Adams" : "BDF", m->t);
   } else if (m->cv_reinit) {
     /* after new inputs alone CVODE's last step size is a good first one: no estimate needed */
     double hlast = 0.0;
@@ -375,7 +381,10 @@ static int cv_stop_time(kf_inst* m, double tend) {
 /* h |lambda_max| for the step size h at the instance's state and time t: the Jacobian's
  * largest eigenvalue modulus by power iteration on forward differences of kf_derivatives, in
  * the states' nominal scaling (D^-1 J D has J's eigenvalues); 24 derivative evaluations, in
- * the 4 nx of rk_work. Infinite if the model is not finite there. */
+ * the 4 nx of rk_work. Infinite if the model is not finite there. The estimate is the
+ * geometric mean of the last two growth ratios, sqrt(|J^2 v| / |v|): for a dominant complex
+ * pair (an undamped oscillator, the spacecraft's boom: eigenvalues +-i w) the single ratios
+ * alternate between a and w^2 / a, whatever a, and only their product is w^2. */
 static double h_lambda(kf_inst* m, double t, double h) {
   const int nx = kf_nx;
   double *f0 = m->rk_work, *v = f0 + nx, *xp = v + nx, *fp = xp + nx;
@@ -387,7 +396,7 @@ static double h_lambda(kf_inst* m, double t, double h) {
     s += v[i] * v[i];
   }
   for (int i = 0; i < nx; i++) v[i] /= sqrt(s);
-  double lam = 0.0;
+  double lam = 0.0, prev = 0.0;
   for (int it = 0; it < 24; it++) {
     for (int i = 0; i < nx; i++) {
       const double nom = fabs(kf_x_nominal[i]) > 0.0 ? fabs(kf_x_nominal[i]) : 1.0;
@@ -403,21 +412,38 @@ static double h_lambda(kf_inst* m, double t, double h) {
     s = sqrt(s);
     if (!isfinite(s)) return INFINITY;
     if (s == 0.0) return 0.0;
-    lam = s;
+    lam = prev > 0.0 ? sqrt(s * prev) : s;
+    prev = s;
     for (int i = 0; i < nx; i++) v[i] /= s;
   }
   return h * lam;
 }
 
-/* solver auto, after an explicit step from t0 to tend that took `taken` internal steps: a
+/* after an explicit step from t0 to tend that took `taken` internal steps. Solver auto: a
  * stiff model (h |lambda| at the stability bound) sends the steps with new inputs to the
  * implicit method from now on; one bounded by accuracy stays explicit (and is checked again
- * KF_STIFF_RECHECK steps later) */
-static void stiff_check(kf_inst* m, long taken, double t0, double tend) {
-  if (m->solver != KF_SOLVER_AUTO || taken <= KF_ERK_STIFF_STEPS || m->ark_stiff ||
-      m->n_rk_steps < m->stiff_next)
-    return;
-  const double hl = h_lambda(m, tend, (tend - t0) / (double)taken);
+ * KF_STIFF_RECHECK steps later). Solver ERK (forced): the user's choice stays, since its error
+ * control keeps the result within the tolerance (at the cost of the steps the stability bound
+ * forces, and fmi2Discard once they pass the step budget); the stiffness is said once, as a
+ * warning with the figures, and 1 is returned (the step then returns fmi2Warning). */
+static int stiff_check(kf_inst* m, long taken, double t0, double tend) {
+  const int forced = m->solver == KF_SOLVER_ERK;
+  if ((m->solver != KF_SOLVER_AUTO && !forced) || taken <= KF_ERK_STIFF_STEPS || m->ark_stiff ||
+      m->erk_warned || m->n_rk_steps < m->stiff_next)
+    return 0;
+  const double hmean = (tend - t0) / (double)taken;
+  const double hl = h_lambda(m, tend, hmean);
+  if (hl >= KF_STIFF_H_LAMBDA && forced) {
+    m->erk_warned = 1;
+    kfrt_log(m, fmi2Warning, KF_LOG_STATUS_WARNING,
+             "fmi2DoStep: the model is stiff for the explicit Runge-Kutta method (solver.method "
+             "3): %ld steps from t = %.17g to %.17g, bounded by stability (h |lambda| = %.3g of "
+             "the mean step, |lambda| = %.4g 1/s the Jacobian's largest eigenvalue modulus); the "
+             "error control keeps the tolerance at this cost (and fmi2Discard past %.0f steps); "
+             "solver.method 0 (BDF) takes far fewer steps", taken, t0, tend, hl, hl / hmean,
+             step_budget(m, tend - t0));
+    return 1;
+  }
   if (hl >= KF_STIFF_H_LAMBDA) {
     m->ark_stiff = 1;
     if (kfrt_log_on(m, KF_LOG_ALL))
@@ -433,6 +459,7 @@ static void stiff_check(kf_inst* m, long taken, double t0, double tend) {
                "%.17g, bounded by accuracy (h |lambda| = %.3g, not stiff): it stays explicit",
                taken, t0, tend, hl);
   }
+  return 0;
 }
 
 /* the order of the explicit method: a low order is cheapest while the tolerance is loose (at
@@ -658,11 +685,11 @@ static fmi2Status ark_integrate(kf_inst* m, double t0, double tend, int implicit
   /* the step size ARKODE would take next: the next communication step's first one */
   double hcur = 0.0;
   if (a->current_step(m->ark, &hcur) == ARK_SUCCESS && hcur > 0.0) m->ark_h = hcur;
-  if (!implicit) stiff_check(m, taken, t0, tend);
+  const int warned = !implicit && stiff_check(m, taken, t0, tend);
   m->t = tend;
   m->n_rk_steps++;
   kfrt_touch(m);
-  return fmi2OK;
+  return warned ? fmi2Warning : fmi2OK;
 }
 
 /* The order-2 explicit method (ARKODE's Heun-Euler 2(1) table, the one ERKStep runs at
@@ -733,7 +760,81 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
   if (!kfrt_all_finite(m->x, nx, NULL))
     return step_failed(m, 0, t, t0, tend, "the states are not finite");
   m->ark_h = h;
-  stiff_check(m, steps, t0, tend);
+  const int warned = stiff_check(m, steps, t0, tend);
+  m->t = tend;
+  m->n_rk_steps++;
+  m->cv_inputs_only = 0;
+  m->cv_reinit = 0;
+  m->cv_stale = 1;
+  kfrt_touch(m);
+  return warned ? fmi2Warning : fmi2OK;
+}
+
+/* ---- solver.method 5: classical Runge-Kutta of order 4 with a fixed step ----------------
+ *
+ * The step is solver.maxStep when it is positive (the communication step cut into the fewest
+ * equal steps no longer than it), else the communication step itself. There is no error
+ * control: the importer chose the step, so its stability is checked instead. h |lambda| (the
+ * power-iteration estimate of h_lambda) must stay below RK4's stability bound, about 2.78 on
+ * the negative real axis and 2.83 on the imaginary one: beyond it the step returns
+ * fmi2Discard naming the bound and a stable step, which a shorter communication step (or
+ * solver.maxStep) gives; a switch to another method would break the fixed cost the importer
+ * chose RK4 for. The check runs at the first step, whenever the step size or a parameter
+ * changed, and every KF_STIFF_RECHECK steps (the Jacobian moves with the state); growth between
+ * checks still ends in non-finite states, which are refused. */
+#define KF_RK4_STABILITY 2.78
+
+static fmi2Status rk4_integrate(kf_inst* m, double t0, double tend) {
+  const int nx = kf_nx;
+  const double h = tend - t0, hmax = m->r[KF_VR_MAX_STEP];
+  double n = hmax > 0.0 ? ceil(h / hmax * (1.0 - 1e-12)) : 1.0;
+  if (n < 1.0) n = 1.0;
+  if (n > step_budget(m, h))
+    return step_failed(m, 0, t0, t0, tend,
+                       "the RK4 steps of solver.maxStep would be more than the step budget:");
+  const double hs = h / n;
+  const uint64_t phash = kfrt_hash(KF_HASH_SEED, m->p, sizeof(double) * (size_t)kf_np);
+  if (m->rk4_h != hs || m->rk4_phash != phash || m->n_rk_steps >= m->check_next) {
+    const double hl = h_lambda(m, t0, hs);
+    if (!(hl < KF_RK4_STABILITY)) {
+      char cause[400];
+      snprintf(cause, sizeof cause,
+               "RK4 (solver.method 5) with its fixed step h = %.3g s is beyond its stability "
+               "bound: h |lambda| = %.3g > " KF_STR(KF_RK4_STABILITY) " (|lambda| = %.4g 1/s, the "
+               "Jacobian's largest eigenvalue modulus); a step below %.3g s is stable "
+               "(solver.maxStep or a shorter communication step), or solver.method 0 (BDF)",
+               hs, hl, hl / hs, KF_RK4_STABILITY * hs / hl);
+      return step_failed(m, 0, t0, t0, tend, cause);
+    }
+    m->rk4_h = hs;
+    m->rk4_phash = phash;
+    m->check_next = m->n_rk_steps + KF_STIFF_RECHECK;
+  }
+  double *k = m->rk_work, *acc = k + nx, *y = acc + nx;
+  m->cv_failed_rhs = 0;
+  for (double i = 0.0; i < n; i += 1.0) {
+    const double t = t0 + i * hs, tn = i + 1.0 >= n ? tend : t0 + (i + 1.0) * hs;
+    const double th = 0.5 * (t + tn), dt = tn - t;
+    if (!heun_rhs(m, t, m->x, k)) return step_failed(m, 0, t, t0, tend, "RK4:");
+    for (int j = 0; j < nx; j++) {
+      acc[j] = k[j];
+      y[j] = m->x[j] + 0.5 * dt * k[j];
+    }
+    if (!heun_rhs(m, th, y, k)) return step_failed(m, 0, t, t0, tend, "RK4:");
+    for (int j = 0; j < nx; j++) {
+      acc[j] += 2.0 * k[j];
+      y[j] = m->x[j] + 0.5 * dt * k[j];
+    }
+    if (!heun_rhs(m, th, y, k)) return step_failed(m, 0, t, t0, tend, "RK4:");
+    for (int j = 0; j < nx; j++) {
+      acc[j] += 2.0 * k[j];
+      y[j] = m->x[j] + dt * k[j];
+    }
+    if (!heun_rhs(m, tn, y, k)) return step_failed(m, 0, t, t0, tend, "RK4:");
+    for (int j = 0; j < nx; j++) m->x[j] += dt / 6.0 * (acc[j] + k[j]);
+  }
+  if (!kfrt_all_finite(m->x, nx, NULL))
+    return step_failed(m, 0, tend, t0, tend, "the states are not finite");
   m->t = tend;
   m->n_rk_steps++;
   m->cv_inputs_only = 0;
@@ -743,14 +844,51 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
   return fmi2OK;
 }
 
-/* which solver takes the step: 0 CVODE, 1 explicit Runge-Kutta, 2 implicit */
+/* which solver takes the step: 0 CVODE, 1 explicit Runge-Kutta, 2 implicit, 3 fixed-step RK4 */
 static int step_solver(const kf_inst* m) {
   switch (m->solver) {
     case KF_SOLVER_ERK: return 1;
     case KF_SOLVER_DIRK: return 2;
+    case KF_SOLVER_RK4: return 3;
     case KF_SOLVER_AUTO: return m->new_inputs ? (m->ark_stiff ? 2 : 1) : 0;
     default: return 0;
   }
+}
+
+/* solver Adams (forced), after a CVODE step from t0 to tend that took `steps` internal steps
+ * over `span` of CVODE's time: is the model stiff for Adams? Adams with fixed-point iteration
+ * has no error growth control on a fast mode: on the spacecraft's boom made 10^6..10^8 times
+ * stiffer (a lightly damped mode at 5e3..5e4 rad/s) its steps sat at h |lambda| 0.2..0.5 and
+ * the per-step growth compounded over the thousands of steps of the fast mode, within the
+ * local tolerance each: at rtol 1e-3 the boom ended 25x (10^6) and 1e5x (10^8) its amplitude
+ * off with fmi2OK, BDF within 1.5x. The test is solver auto's (stiff_check) with its own
+ * bound: more than KF_ERK_STIFF_STEPS internal steps in the step and h |lambda| of the mean
+ * step at least KF_ADAMS_H_LAMBDA; then BDF takes this step again and the following ones (the
+ * warning says so once). Checked again KF_STIFF_RECHECK steps after a check that found no
+ * stiffness. */
+/* measured on that boom (first 10 ms step, mean step): 0.31 (10^6, rtol 1e-3) and 0.33 (10^8,
+ * 1e-3), where Adams failed; 0.22 (10^6, 1e-5) and 0.21 (10^8, 1e-5), where it kept within
+ * BDF's error; 0.11 at 1e-7 */
+#define KF_ADAMS_H_LAMBDA 0.25
+
+static int adams_check(kf_inst* m, double steps, double span, double t0, double tend) {
+  if (cv_method(m) != KF_SOLVER_ADAMS || steps <= KF_ERK_STIFF_STEPS || !(span > 0.0) ||
+      m->n_cv_steps < m->check_next)
+    return 0;
+  const double hmean = span / steps;
+  const double hl = h_lambda(m, tend, hmean);
+  if (!(hl >= KF_ADAMS_H_LAMBDA)) {
+    m->check_next = m->n_cv_steps + KF_STIFF_RECHECK;
+    return 0;
+  }
+  m->adams_stiff = 1;
+  kfrt_log(m, fmi2Warning, KF_LOG_STATUS_WARNING,
+           "fmi2DoStep: the model is stiff for Adams (solver.method 1): %.0f steps from t = "
+           "%.17g to %.17g, bounded by stability (h |lambda| = %.3g of the mean step, |lambda| "
+           "= %.4g 1/s the Jacobian's largest eigenvalue modulus), where Adams' errors compound "
+           "over the steps of the fast mode; BDF takes this step again from t = %.17g and the "
+           "following ones", steps, t0, tend, hl, hl / hmean, t0);
+  return 1;
 }
 
 static fmi2Status integrate(kf_inst* m, double t0, double tend) {
@@ -761,6 +899,7 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
     return fmi2OK;
   }
   const int rk = step_solver(m);
+  if (rk == 3) return rk4_integrate(m, t0, tend);
   if (rk == 1 && kf_nz == 0 && kf_erk_order(m->rtol) == 2) return heun_integrate(m, t0, tend);
   if (rk) return ark_integrate(m, t0, tend, rk == 2);
   if (!cv_ready(m)) {
@@ -775,6 +914,7 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
   const double budget = step_budget(m, tend - t0);
   double steps = 0.0;
   int events = 0;
+  const double tcv0 = cv_time(m);
   for (;;) {
     double tret = m->t;
     /* CVODE's own time before and after the call: it may already be past m->t */
@@ -840,7 +980,16 @@ static fmi2Status integrate(kf_inst* m, double t0, double tend) {
   }
   m->t = tend;
   m->cv_quiet++;
+  m->n_cv_steps++;
   kfrt_touch(m);
+  if (adams_check(m, steps, cv_time(m) - tcv0, t0, tend)) {
+    /* the step again, from its start, by BDF (cv_ready makes it anew) */
+    memcpy(m->x, m->x_step, sizeof(double) * (size_t)kf_nx);
+    m->t = t0;
+    kfrt_touch(m);
+    const fmi2Status st = integrate(m, t0, tend);
+    return st == fmi2OK ? fmi2Warning : st;
+  }
   return fmi2OK;
 }
 
@@ -878,16 +1027,23 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
   fmi2Status st = integrate(m, m->t, tend);
   m->new_inputs = 0;
   m->cv_msg_status = fmi2Error;
-  if (st == fmi2OK) {
+  if (st == fmi2OK || st == fmi2Warning) {
     m->last_ok_time = m->t;
-    m->last_step_status = fmi2OK;
+    m->last_step_status = st;
     m->have_step = 1;
     if (m->cvode && kfrt_log_on(m, KF_LOG_ALL)) {
-      long nst = 0;
+      long nst = 0, netf = 0, ncfn = 0;
+      int q = 0;
+      double hlast = 0.0;
       CVodeGetNumSteps(m->cvode, &nst);
+      CVodeGetNumErrTestFails(m->cvode, &netf);
+      CVodeGetNumNonlinSolvConvFails(m->cvode, &ncfn);
+      CVodeGetLastOrder(m->cvode, &q);
+      CVodeGetLastStep(m->cvode, &hlast);
       kfrt_log(m, fmi2OK, KF_LOG_ALL,
-               "%s: at t = %.17g, nst = %ld since CVODE's last restart, CVODE's own time %.17g",
-               fn, m->t, nst, cv_time(m));
+               "%s: at t = %.17g, nst = %ld since CVODE's last restart (error test failures "
+               "%ld, convergence failures %ld, last order %d, last step %.3g), CVODE's own time "
+               "%.17g", fn, m->t, nst, netf, ncfn, q, hlast, cv_time(m));
     }
   }
   return st;

@@ -12,7 +12,9 @@
  *       32    24  nx, np, ni, ny, nz, nc (int32)
  *       56     4  fmi2Type of the instance that saved it
  *       60     4  runtime flags: 1 = new inputs set since the last step, 2 = the explicit
- *                 Runge-Kutta method was found too slow for the model (solver auto)
+ *                 Runge-Kutta method was found too slow for the model (solver auto), 4 = the
+ *                 forced Adams method was found stiff and BDF took over, 8 = the forced
+ *                 explicit method's stiffness warning was given
  *       64    24  state machine state, solver, toleranceDefined, stopTimeDefined,
  *                 a-step-was-made, status of the last step (int32)
  *       88    40  t, rtol, startTime, stopTime, lastSuccessfulTime (double)
@@ -99,7 +101,8 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put32(b, 48, kf_nz);
   put32(b, 52, kf_nc);
   put32(b, 56, (int32_t)m->type);
-  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0));
+  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0) | (m->adams_stiff ? 4 : 0) |
+                    (m->erk_warned ? 8 : 0));
   put32(b, 64, m->state);
   put32(b, 68, m->solver);
   put32(b, 72, m->tol_defined);
@@ -199,7 +202,7 @@ static int check_blob(kf_inst* m, const char* fn, const unsigned char* b, size_t
   int allowed = m->type == fmi2ModelExchange ? me_states : cs_states;
   /* exactly one known bit */
   if (st <= 0 || (st & (st - 1)) != 0 || !(st & allowed) ||
-      (solver < KF_SOLVER_BDF || solver > KF_SOLVER_DIRK)) {
+      (solver < KF_SOLVER_BDF || solver > KF_SOLVER_RK4)) {
     kfrt_error(m, "%s: FMU state holds an invalid state machine state or solver", fn);
     return 0;
   }
@@ -220,6 +223,8 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->last_ok_time = getd(b, 120);
   m->new_inputs = (get32(b, 60) & 1) != 0;
   m->ark_stiff = (get32(b, 60) & 2) != 0;
+  m->adams_stiff = (get32(b, 60) & 4) != 0;
+  m->erk_warned = (get32(b, 60) & 8) != 0;
   m->ark_h = 0.0;
   /* input derivatives are not part of a state: the importer sets them again */
   for (int i = 0; i < kf_ni; i++) m->in_d1[i] = m->in_d2[i] = m->in_t0[i] = 0.0;

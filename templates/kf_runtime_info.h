@@ -119,23 +119,27 @@ static inline const char* kf_log_category_description(int i) {
  * fixed-point iteration (non-stiff), 2 = automatic (the default): CVODE BDF for steps whose
  * inputs hold still, ARKODE's one-step Runge-Kutta (explicit; implicit DIRK once the explicit one
  * proved too slow for the model) for steps that start with new inputs, 3 = ARKODE explicit
- * Runge-Kutta for every step, 4 = ARKODE implicit (DIRK, Newton, dense Jacobian) for every step */
+ * Runge-Kutta for every step, 4 = ARKODE implicit (DIRK, Newton, dense Jacobian) for every step,
+ * 5 = classical Runge-Kutta of order 4 with a fixed step: solver.maxStep when positive (the
+ * communication step cut into equal steps no longer than it), else the communication step */
 #define KF_SOLVER_NAME "solver.method"
 #define KF_SOLVER_BDF 0
 #define KF_SOLVER_ADAMS 1
 #define KF_SOLVER_AUTO 2
 #define KF_SOLVER_ERK 3
 #define KF_SOLVER_DIRK 4
+#define KF_SOLVER_RK4 5
 #define KF_SOLVER_START KF_SOLVER_AUTO
 #define KF_SOLVER_START_STR "2"
 #define KF_SOLVER_MIN_STR "0"
-#define KF_SOLVER_MAX_STR "4"
+#define KF_SOLVER_MAX_STR "5"
 #define KF_SOLVER_CAUSALITY "parameter"
 #define KF_SOLVER_VARIABILITY "fixed"
 #define KF_SOLVER_DESCRIPTION                                                                 \
   "Co-Simulation: 0 = CVODE BDF (stiff), 1 = CVODE Adams (non-stiff), 2 = automatic: BDF "   \
   "while the inputs hold, ARKODE Runge-Kutta for steps with new inputs, 3 = ARKODE explicit " \
-  "Runge-Kutta, 4 = ARKODE implicit Runge-Kutta (DIRK)"
+  "Runge-Kutta, 4 = ARKODE implicit Runge-Kutta (DIRK), 5 = classical RK4 with a fixed step "   \
+  "(solver.maxStep, or the communication step when it is 0)"
 
 /* relative tolerance when fmi2SetupExperiment defines none and the model's own
  * DefaultExperiment tolerance (kf_default_tolerance) is not in (0, 1); absolute tolerance of

@@ -280,8 +280,8 @@ static void test_bad_arguments(void) {
 
   fmi2Component s = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
   const fmi2ValueReference ivr = KF_IVR_SOLVER;
-  const fmi2Integer five = 5, minus_one = -1;
-  CHECK_ERR(api.SetInteger(s, &ivr, 1, &five));
+  const fmi2Integer six = 6, minus_one = -1; /* solver.method is 0 .. 5 */
+  CHECK_ERR(api.SetInteger(s, &ivr, 1, &six));
   CHECK_ERR(api.SetInteger(s, &ivr, 1, &minus_one));
   CHECK_ERR(api.SetupExperiment(s, fmi2True, -1e-6, 0.0, 0, 0));
   CHECK_ERR(api.SetupExperiment(s, fmi2False, 0.0, 1.0, fmi2True, 0.5));

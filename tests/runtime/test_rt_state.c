@@ -168,7 +168,7 @@ static void test_corrupt(void) {
   } forged[] = {{0, 'X', "no magic"},          {8, 9, "format"},
                 {24, 0x55, "another model"},   {32, 3, "another model"},
                 {48, 2, "another model"},      {56, 0, "Model Exchange"},
-                {64, 0x7f, "invalid state"},   {68, 5, "invalid state"}};
+                {64, 0x7f, "invalid state"},   {68, 6, "invalid state"}};
   for (size_t k = 0; k < sizeof forged / sizeof forged[0]; k++) {
     memcpy(b, good, n);
     b[forged[k].off] = forged[k].val;
