@@ -43,6 +43,46 @@ sym_vec mb_vel_point(mb_work* w, int point) {
 
 sym_vec mb_angvel(mb_work* w, int body) { return body < 0 ? vec_zero() : w->wb[body].w; }
 
+/* kinetic energy of every body, each with its own mass and inertia (a fixed body lumped into
+ * its parent keeps its own kinematics): 1/2 m v.v of its mass center and 1/2 w.I.w with w's
+ * components and I in its own axes */
+static sym_expr* kinetic(mb_work* w) {
+  sym_ctx* c = w->ctx;
+  sym_expr* half = sym_num(c, 0.5);
+  sym_expr* T = sym_zero(c);
+  for (int b = 0; b < w->m->nbodies; b++) {
+    const mb_work_body* wb = &w->wb[b];
+    if (!sym_is_zero(wb->mass)) {
+      sym_vec r = vec_in(w->vs, wb->frame, wb->cm);
+      sym_vec v = vec_zero();
+      for (int i = 0; i < w->sys->n; i++)
+        v = vec_add(w->vs, v, vec_scale(w->vs, w->sys->u[i], mb_partial_point(w, b, r, i)));
+      T = sym_add(c, T, sym_mul(c, sym_mul(c, half, wb->mass), vec_dot(w->vs, v, v)));
+    }
+    sym_expr* om[3];
+    for (int k = 0; k < 3; k++) om[k] = vec_comp(w->vs, wb->w, wb->frame, k);
+    for (int j = 0; j < 3; j++)
+      for (int k = 0; k < 3; k++)
+        if (!sym_is_zero(wb->inertia[3 * j + k]))
+          T = sym_add(c, T, sym_mul(c, sym_mul(c, half, wb->inertia[3 * j + k]),
+                                    sym_mul(c, om[j], om[k])));
+  }
+  return T;
+}
+
+/* -sum m g . r of every body's mass center, from N's origin */
+static sym_expr* gravity_potential(mb_work* w) {
+  sym_ctx* c = w->ctx;
+  sym_expr* V = sym_zero(c);
+  for (int b = 0; b < w->m->nbodies; b++) {
+    const mb_work_body* wb = &w->wb[b];
+    if (sym_is_zero(wb->mass)) continue;
+    sym_vec r = vec_add(w->vs, mb_pos_origin(w, b), vec_in(w->vs, wb->frame, wb->cm));
+    V = sym_sub(c, V, sym_mul(c, wb->mass, vec_dot(w->vs, w->gravity, r)));
+  }
+  return V;
+}
+
 static mb_val scalar(sym_expr* s) {
   mb_val v = {0, s, {0, NULL}};
   return v;
@@ -81,6 +121,14 @@ static mb_val eval_call(mb_work* w, const mdl_ast* a, const mb_locals* loc) {
   if (!strcmp(fn, "pos")) return vector(mb_pos_point(w, a->a[0]->index));
   if (!strcmp(fn, "vel")) return vector(mb_vel_point(w, a->a[0]->index));
   if (!strcmp(fn, "angvel")) return vector(mb_angvel(w, a->a[0]->index));
+  if (!strcmp(fn, "kinetic") || !strcmp(fn, "gravity_potential")) {
+    /* small variables truncate these as every expression: the quadratic terms in them go */
+    if (w->m->nsmall > 0)
+      base_warning(w->diags, a->loc,
+                   "%s() in a model with small variables: terms of second order in them vanish, "
+                   "so it is not the energy of the full model", fn);
+    return scalar(fn[0] == 'k' ? kinetic(w) : gravity_potential(w));
+  }
   int f = sym_fn_lookup(fn);
   if (f < 0) {
     base_error(w->diags, BASE_ERR_NAME, a->loc, "unknown function '%s'", fn);

@@ -207,6 +207,13 @@ static void unknown_name(checker* c, const mdl_ast* e) {
          e->name, e->name, e->name);
     return;
   }
+  /* a function without its parentheses (kinetic, gravity_potential take none) */
+  const int f = mdl_fn_find(e->name);
+  if (f >= 0) {
+    fail(c, BASE_ERR_NAME, e->loc, "'%s' is a function: write %s(%s)", e->name, e->name,
+         mdl_fns[f].nargs ? "..." : "");
+    return;
+  }
   const char* s = mdl_names_suggest(&rd->names, e->name, KINDS_VALUE);
   if (!s && (c->cx->allow & MDL_ALLOW_LENGTH)) {
     if (mdl_edit_distance(e->name, "length", 2) <= 2) s = "length";

@@ -25,6 +25,8 @@ const mdl_fn_info mdl_fns[MDL_NFNS] = {
     [MDL_FN_POS] = {"pos", 1, MDL_POINTT, MDL_VECTOR, 1},
     [MDL_FN_VEL] = {"vel", 1, MDL_POINTT, MDL_VECTOR, 1},
     [MDL_FN_ANGVEL] = {"angvel", 1, MDL_BODYT, MDL_VECTOR, 1},
+    [MDL_FN_KINETIC] = {"kinetic", 0, MDL_SCALAR, MDL_SCALAR, 1},
+    [MDL_FN_GRAVITY_POTENTIAL] = {"gravity_potential", 0, MDL_SCALAR, MDL_SCALAR, 1},
 };
 
 int mdl_fn_find(const char* name) {

@@ -126,6 +126,8 @@ typedef enum {
   MDL_FN_POS,
   MDL_FN_VEL,
   MDL_FN_ANGVEL,
+  MDL_FN_KINETIC,           /* kinetic(): kinetic energy of all bodies */
+  MDL_FN_GRAVITY_POTENTIAL, /* gravity_potential(): potential energy of gravity */
   MDL_NFNS
 } mdl_fn;
 
@@ -134,7 +136,7 @@ typedef struct {
   int nargs;
   mdl_type arg; /* type of every argument (if: see check.c) */
   mdl_type ret;
-  int kinematic; /* depends on the motion (pos, vel, angvel) */
+  int kinematic; /* depends on the motion (pos, vel, angvel, kinetic, gravity_potential) */
 } mdl_fn_info;
 
 extern const mdl_fn_info mdl_fns[MDL_NFNS];

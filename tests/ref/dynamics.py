@@ -176,6 +176,17 @@ class _StateEnv:
     def angvel(self, b):
         return np.zeros(3) if b.body < 0 else self.V[b.body][:3].copy()
 
+    def kinetic(self):
+        """1/2 V^T I V summed over the bodies (spatial velocities and inertias in N)."""
+        ref = self.ref
+        return sum(0.5 * self.V[i] @ ref.spatial_inertia(i, self.R, self.r) @ self.V[i]
+                   for i in range(ref.nb))
+
+    def gravity_potential(self):
+        ref = self.ref
+        return -sum(b.mass * (ref.g @ (self.r[i] + self.R[i] @ b.cm))
+                    for i, b in enumerate(ref.bodies))
+
 
 class Reference:
     """The reference for one model at one parameter vector p (file order; default: the file's

@@ -50,7 +50,9 @@ SCALAR_FUNCS = {
 }
 VECTOR_FUNCS = {"dot": 2, "cross": 2, "mag": 1}
 KIN_FUNCS = {"pos": 1, "vel": 1, "angvel": 1}
-ALL_FUNCS = set(SCALAR_FUNCS) | set(VECTOR_FUNCS) | set(KIN_FUNCS) | {"if"}
+# the mechanical energy of the whole model at the state (no arguments)
+ENERGY_FUNCS = {"kinetic", "gravity_potential"}
+ALL_FUNCS = set(SCALAR_FUNCS) | set(VECTOR_FUNCS) | set(KIN_FUNCS) | ENERGY_FUNCS | {"if"}
 
 
 class _Parser:
@@ -311,6 +313,12 @@ def _compile_call(fname, args):
             return lambda env: _cross(_vector(f0(env), "cross"), _vector(f1(env), "cross"))
         f0 = fs[0]
         return lambda env: _mag(_vector(f0(env), "mag"))
+    if fname in ENERGY_FUNCS:
+        if n != 0:
+            raise ExprError(f"{fname}() takes no arguments")
+        if fname == "kinetic":
+            return lambda env: env.kinetic()
+        return lambda env: env.gravity_potential()
     if fname in KIN_FUNCS:
         if n != 1:
             raise ExprError(f"{fname}() takes 1 argument")
