@@ -116,3 +116,20 @@ def test_energy_drift_falls_with_the_tolerance(sat, method):
     print(f"solver.method {method}: drift at rtol 1e-4, 1e-6, 1e-8: "
           + ", ".join(f"{x:.2e}" for x in d))
     assert d[0] > 10 * d[1] > 100 * d[2], d
+
+
+def test_kinetic_in_a_moment(kanefmu, tmp_path):
+    """kinetic() in a load (a drag growing with the kinetic energy): the derivatives agree with
+    tests/ref's, which evaluates the same expression with its own kinematics"""
+    text = ALL["pendulum"].read_text().replace(
+        "</model>", '  <moment name="drag" body="arm" vector="-0.1*kinetic()*u_theta*arm.y" '
+        'reaction="N"/>\n</model>')
+    path = tmp_path / "pendulum_drag.xml"
+    path.write_text(text)
+    g = generated.build(path, kanefmu, tmp_path)
+    r, plain = fm.ref.load(path), fm.ref.load(ALL["pendulum"])
+    inp = np.array([0.2])
+    for x in (np.array([0.7, 1.3]), np.array([-2.0, 4.0])):
+        want = r.derivatives(0.0, x, inp)
+        assert np.allclose(g.derivatives(0.0, x, None, inp), want, rtol=1e-13, atol=0)
+        assert abs(want[1] - plain.derivatives(0.0, x, inp)[1]) > 0.1  # the drag acts
