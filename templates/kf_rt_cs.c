@@ -712,6 +712,17 @@ static int heun_rhs(kf_inst* m, double t, const double* x, double* f) {
   return 1;
 }
 
+/* the runtime's own Runge-Kutta loops (Heun-Euler, RK4) reached tend: CVODE's history, if
+ * any, is older than this step */
+static void own_rk_done(kf_inst* m, double tend) {
+  m->t = tend;
+  m->n_rk_steps++;
+  m->cv_inputs_only = 0;
+  m->cv_reinit = 0;
+  m->cv_stale = 1;
+  kfrt_touch(m);
+}
+
 static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
   const int nx = kf_nx;
   double *k1 = m->rk_work, *k2 = k1 + nx, *y1 = k2 + nx, *atol = y1 + nx;
@@ -761,12 +772,7 @@ static fmi2Status heun_integrate(kf_inst* m, double t0, double tend) {
     return step_failed(m, 0, t, t0, tend, "the states are not finite");
   m->ark_h = h;
   const int warned = stiff_check(m, steps, t0, tend);
-  m->t = tend;
-  m->n_rk_steps++;
-  m->cv_inputs_only = 0;
-  m->cv_reinit = 0;
-  m->cv_stale = 1;
-  kfrt_touch(m);
+  own_rk_done(m, tend);
   return warned ? fmi2Warning : fmi2OK;
 }
 
@@ -835,12 +841,7 @@ static fmi2Status rk4_integrate(kf_inst* m, double t0, double tend) {
   }
   if (!kfrt_all_finite(m->x, nx, NULL))
     return step_failed(m, 0, tend, t0, tend, "the states are not finite");
-  m->t = tend;
-  m->n_rk_steps++;
-  m->cv_inputs_only = 0;
-  m->cv_reinit = 0;
-  m->cv_stale = 1;
-  kfrt_touch(m);
+  own_rk_done(m, tend);
   return fmi2OK;
 }
 

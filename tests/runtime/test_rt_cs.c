@@ -511,34 +511,14 @@ static void overdamped(double w, double zeta, double F, double x0, double v0, do
 
 /* solver auto, new input at every step, against the exact zero-order-hold solution: returns
  * the largest error; the log holds the runtime's stiffness verdicts */
+static double forced_run(int solver, double w, double zeta, double tol, double h, double hmax,
+                         int n, int log_all, int st[3]);
+
+/* solver auto, n steps of h with logAll on: every step fmi2OK; the largest error */
 static double stiff_run(double w, double zeta, double tol, double h, int n) {
-  fmi2Component c = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
-  CHECK(c != NULL);
-  const fmi2ValueReference ivr = KF_IVR_SOLVER, pv[3] = {VR_WPOS, VR_WNEG, VR_ZETA};
-  const fmi2Integer solver = KF_SOLVER_AUTO;
-  const double pval[3] = {w, w, zeta};
-  const fmi2String cats[1] = {"logAll"};
-  CHECK(api.SetInteger(c, &ivr, 1, &solver) == fmi2OK);
-  CHECK(api.SetReal(c, pv, 3, pval) == fmi2OK);
-  CHECK(api.SetupExperiment(c, fmi2True, tol, 0.0, fmi2False, 0.0) == fmi2OK);
-  CHECK(api.EnterInitializationMode(c) == fmi2OK);
-  CHECK(api.ExitInitializationMode(c) == fmi2OK);
-  CHECK(api.SetDebugLogging(c, fmi2True, 1, cats) == fmi2OK);
-  rt_log_clear(&log_);
-  const fmi2ValueReference f = VR_F;
-  double t = 0.0, xe = 1.0, ve = 0.0, err = 0.0;
-  for (int k = 0; k < n; k++, t += h) {
-    /* positive forces and x > 0: no event */
-    const double F = w * w * (2.0 + sin(0.37 * k));
-    CHECK(api.SetReal(c, &f, 1, &F) == fmi2OK);
-    CHECK(api.DoStep(c, t, h, fmi2True) == fmi2OK);
-    if (zeta > 1.0) overdamped(w, zeta, F, xe, ve, h, &xe, &ve);
-    else linear(w, F, xe, ve, h, &xe, &ve);
-    double x, v;
-    get_xv(c, &x, &v);
-    err = fmax(err, fmax(fabs(x - xe), fabs(v - ve) / w));
-  }
-  api.FreeInstance(c);
+  int st[3];
+  const double err = forced_run(KF_SOLVER_AUTO, w, zeta, tol, h, 0.0, n, 1, st);
+  CHECK(st[0] == n);
   return err;
 }
 
@@ -563,11 +543,12 @@ static void test_stiffness_detection(void) {
   CHECK(e < 1e-4);
 }
 
-/* n steps of h with solver.method `solver` (and solver.maxStep `hmax` when positive), a force
- * as in stiff_run; the steps' statuses counted in st[fmi2OK .. fmi2Discard] (a failed step ends
- * the run); the largest error against the exact solution of the steps that passed */
+/* n steps of h with solver.method `solver` (and solver.maxStep `hmax` when positive; the
+ * logAll category on with log_all), forces that keep x > 0 (no event); the steps' statuses
+ * counted in st[fmi2OK .. fmi2Discard] (a failed step ends the run); the largest error
+ * against the exact solution of the steps that passed */
 static double forced_run(int solver, double w, double zeta, double tol, double h, double hmax,
-                         int n, int st[3]) {
+                         int n, int log_all, int st[3]) {
   fmi2Component c = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
   CHECK(c != NULL);
   const fmi2ValueReference ivr = KF_IVR_SOLVER, pv[3] = {VR_WPOS, VR_WNEG, VR_ZETA};
@@ -579,6 +560,8 @@ static double forced_run(int solver, double w, double zeta, double tol, double h
   CHECK(api.SetupExperiment(c, fmi2True, tol, 0.0, fmi2False, 0.0) == fmi2OK);
   CHECK(api.EnterInitializationMode(c) == fmi2OK);
   CHECK(api.ExitInitializationMode(c) == fmi2OK);
+  const fmi2String cats[1] = {"logAll"};
+  if (log_all) CHECK(api.SetDebugLogging(c, fmi2True, 1, cats) == fmi2OK);
   rt_log_clear(&log_);
   st[0] = st[1] = st[2] = 0;
   double t = 0.0, xe = 1.0, ve = 0.0, err = 0.0;
@@ -606,36 +589,36 @@ static double forced_run(int solver, double w, double zeta, double tol, double h
 static void test_forced_solvers(void) {
   int st[3];
   /* the stiff decaying mode of test_stiffness_detection (eigenvalues -1e5 and -10) */
-  double e = forced_run(KF_SOLVER_ADAMS, 1000.0, 50.0, 1e-6, 0.05, 0.0, 20, st);
+  double e = forced_run(KF_SOLVER_ADAMS, 1000.0, 50.0, 1e-6, 0.05, 0.0, 20, 0, st);
   printf("Adams, stiff model: error %.2e, %d OK, %d warning\n", e, st[0], st[1]);
   CHECK(rt_log_count(&log_, "stiff for Adams") == 1 && st[1] == 1 && st[0] == 19);
   CHECK(rt_log_has(&log_, "BDF takes this step again"));
   CHECK(e < 1e-4);
-  e = forced_run(KF_SOLVER_ADAMS, 2.0, 0.0, 1e-10, 0.5, 0.0, 20, st);
+  e = forced_run(KF_SOLVER_ADAMS, 2.0, 0.0, 1e-10, 0.5, 0.0, 20, 0, st);
   CHECK(!rt_log_has(&log_, "stiff for") && st[0] == 20 && e < 1e-7);
-  e = forced_run(KF_SOLVER_ERK, 1000.0, 50.0, 1e-6, 0.05, 0.0, 20, st);
+  e = forced_run(KF_SOLVER_ERK, 1000.0, 50.0, 1e-6, 0.05, 0.0, 20, 0, st);
   printf("ERK, stiff model: error %.2e, %d OK, %d warning\n", e, st[0], st[1]);
   CHECK(rt_log_count(&log_, "stiff for the explicit Runge-Kutta method") == 1 && st[1] == 1 &&
         st[0] == 19);
   CHECK(e < 1e-4);
-  e = forced_run(KF_SOLVER_ERK, 2.0, 0.0, 1e-10, 0.5, 0.0, 20, st);
+  e = forced_run(KF_SOLVER_ERK, 2.0, 0.0, 1e-10, 0.5, 0.0, 20, 0, st);
   CHECK(!rt_log_has(&log_, "stiff for") && st[0] == 20 && e < 1e-7);
   /* RK4: w = 2 at h = 0.05 (h |lambda| = 0.1): fourth order, no error control (40 steps of
    * local error (h w)^5 / 120 on x ~ 3: about 1e-5) */
-  e = forced_run(KF_SOLVER_RK4, 2.0, 0.0, 1e-6, 0.05, 0.0, 40, st);
+  e = forced_run(KF_SOLVER_RK4, 2.0, 0.0, 1e-6, 0.05, 0.0, 40, 0, st);
   printf("RK4, h |lambda| = 0.1: error %.2e\n", e);
   CHECK(st[0] == 40 && e < 1e-5 && !rt_log_has(&log_, "stability bound"));
   /* halving the step divides the error by about 2^4 */
-  const double e2 = forced_run(KF_SOLVER_RK4, 2.0, 0.0, 1e-6, 0.05, 0.025, 40, st);
+  const double e2 = forced_run(KF_SOLVER_RK4, 2.0, 0.0, 1e-6, 0.05, 0.025, 40, 0, st);
   printf("RK4, maxStep h/2: error %.2e (ratio %.1f)\n", e2, e / e2);
   CHECK(st[0] == 40 && e / e2 > 12.0 && e / e2 < 20.0);
   /* w = 60 at h = 0.05: h |lambda| = 3 > 2.78, a growth of 1.5 per step that stays finite
    * for hundreds of steps: the first step is refused, the states left where they were */
-  e = forced_run(KF_SOLVER_RK4, 60.0, 0.0, 1e-6, 0.05, 0.0, 10, st);
+  e = forced_run(KF_SOLVER_RK4, 60.0, 0.0, 1e-6, 0.05, 0.0, 10, 0, st);
   CHECK(st[2] == 1 && st[0] == 0 && rt_log_has(&log_, "beyond its stability bound"));
   CHECK(rt_log_has(&log_, "h |lambda| = 3 >"));
   /* the same with solver.maxStep 0.01 (h |lambda| = 0.6): stable */
-  e = forced_run(KF_SOLVER_RK4, 60.0, 0.0, 1e-6, 0.05, 0.01, 10, st);
+  e = forced_run(KF_SOLVER_RK4, 60.0, 0.0, 1e-6, 0.05, 0.01, 10, 0, st);
   CHECK(st[0] == 10 && !rt_log_has(&log_, "stability bound"));
 }
 
