@@ -579,6 +579,14 @@ static int ark_create(kf_inst* m, int implicit) {
     /* ARKODE's default of 3 Newton iterations with a Newton matrix kept over several steps
      * lost the tolerance at rtol 1e-10 (oscillator: 4e-5 against 2e-10 with 10) */
     ARK_TRY(m, ARKStepSetMaxNonlinIters(m->ark, 10));
+    /* and its default Newton convergence test (0.1 of the local tolerance) lost it on a lightly
+     * damped fast mode, whose stage errors add up over the steps unseen by the error estimate:
+     * the spacecraft's boom 10^6 times stiffer, error of 0.1 s at rtol 1e-4 / 1e-6 / 1e-8:
+     * 0.26 / 3.5e-2 / 4.0e-3 with 0.1, 0.12 / 3.4e-5 / 2.5e-4 with 1e-4, 1.2e-3 / 1.4e-5 /
+     * 1.3e-7 with 1e-6 (BDF: 8.6e-2 / 2.1e-3 / 4.1e-5), for 1.4x the CPU time
+     * (tests/fmu/test_stability.py). Not below 1e-13 / rtol, where rounding keeps Newton from
+     * converging (the oscillator of test_rt_cs.c at rtol 1e-10 with 1e-6: 2.4e-5) */
+    ARK_TRY(m, ARKStepSetNonlinConvCoef(m->ark, fmin(0.1, fmax(1e-6, 1e-13 / m->rtol))));
   }
   m->ark_rtol = m->rtol;
   m->ark_h = 0.0;

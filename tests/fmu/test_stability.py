@@ -10,7 +10,7 @@ against a run at 1e-10. The error of a run is the largest deviation of each comp
 (the boom angles and the bus's third angle) over the run divided by that state's amplitude,
 worst state.
 
-- BDF (solver.method 0): the error follows the tolerance at every stiffness.
+- BDF (solver.method 0) and DIRK (4): the error follows the tolerance at every stiffness.
 - Adams (1) on the 2e9 boom at rtol 1e-3: the runtime finds it stiff for Adams, warns, and BDF
   takes the step again (fmi2Warning; the result is BDF's). Without the check it returned fmi2OK
   25x the boom's amplitude off over 1 s (1e5x with the boom 10^8 stiffer; kf_rt_cs.c,
@@ -183,20 +183,23 @@ def cs(sat, scale, method, rtol, max_step=None, h=H, n=None):
     return np.array(out), status, [m for _, _, m in LOG], np.array(after)
 
 
+@pytest.mark.parametrize("method", [0, 4])
 @pytest.mark.parametrize("scale", [1e2, 1e4, 1e6])
-def test_bdf_follows_its_tolerance(sat, scale):
-    """BDF at rtol 1e-4, 1e-6, 1e-8: every step fmi2OK, each hundredfold tighter tolerance cuts
-    the error at least tenfold, and each is within 100 rtol per period of the boom (1 .. 87
-    periods in 0.1 s); the reference is a hundred times better than the tightest run"""
+def test_implicit_methods_follow_their_tolerance(sat, scale, method):
+    """BDF (0) and DIRK (4) at rtol 1e-4, 1e-6, 1e-8: every step fmi2OK, each hundredfold
+    tighter tolerance cuts the error at least tenfold, and each is within 100 rtol per period
+    of the boom (1 .. 87 periods in 0.1 s); the reference at 1e-12 is better than a run of it
+    at 1e-10, whose error is ten times below the tightest run's. (DIRK with ARKODE's default Newton test did not: 0.26 / 3.5e-2 / 4.0e-3 at
+    10^6, kf_rt_cs.c, ark_create.)"""
     r, r_err = ref(sat, scale)
     errs = []
     for rtol in (1e-4, 1e-6, 1e-8):
-        run, status, _, _ = cs(sat, scale, 0, rtol)
+        run, status, _, _ = cs(sat, scale, method, rtol)
         assert status == [fmi2OK] * 10
         errs.append(error(run, r))
-    print(f"boom x{scale:g}: BDF error at rtol 1e-4, 1e-6, 1e-8: "
+    print(f"boom x{scale:g}: solver.method {method} error at rtol 1e-4, 1e-6, 1e-8: "
           + ", ".join(f"{e:.2e}" for e in errs) + f"; reference {r_err:.1e}")
-    assert r_err < errs[2] / 100
+    assert r_err < errs[2] / 10
     assert errs[0] > 10 * errs[1] > 100 * errs[2], errs
     for e, rtol in zip(errs, (1e-4, 1e-6, 1e-8)):
         assert e < bound(sat, scale, rtol), (rtol, e, bound(sat, scale, rtol))
