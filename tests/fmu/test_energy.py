@@ -7,7 +7,7 @@
   small variables gets a warning, since their truncation drops the second-order terms.
 - The undamped spacecraft's `energy` (kinetic() + the flexure springs' potential,
   energy_variant.py) stays constant in a tight CS run, and its drift over 200 s falls with the
-  tolerance for BDF and Adams (tests/bench/bench_energy_drift.py has the 1000 s figures).
+  tolerance for BDF, Adams and DIRK (tests/bench/bench_energy_drift.py has the 1000 s figures).
 """
 
 import subprocess
@@ -108,10 +108,11 @@ def test_energy_is_conserved(sat, scene):
     assert e[0] > 0.0 and drift(e) < 1e-6
 
 
-@pytest.mark.parametrize("method", [0, 1])
+@pytest.mark.parametrize("method", [0, 1, 4])
 def test_energy_drift_falls_with_the_tolerance(sat, method):
-    """the boom's vibration over 200 s: the energy a run loses (BDF's numerical damping) or
-    gains shrinks at least tenfold with each hundredfold tighter tolerance"""
+    """the boom's vibration over 200 s: the energy a run of BDF (0), Adams (1) or DIRK (4) loses
+    (numerical damping) or gains shrinks at least tenfold with each hundredfold tighter
+    tolerance"""
     d = [drift(energy_run(sat, method, rtol, 200.0, 0.1)) for rtol in (1e-4, 1e-6, 1e-8)]
     print(f"solver.method {method}: drift at rtol 1e-4, 1e-6, 1e-8: "
           + ", ".join(f"{x:.2e}" for x in d))
