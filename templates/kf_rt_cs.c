@@ -104,6 +104,12 @@ static void cv_errors(int error_code, const char* module, const char* function, 
   kf_inst* m = (kf_inst*)user_data;
   if (error_code == CV_WARNING) {
     kfrt_log(m, fmi2Warning, KF_LOG_STATUS_WARNING, "%s %s: %s", module, function, msg);
+  } else if (error_code == CV_TOO_MUCH_WORK) {
+    /* (ARK_TOO_MUCH_WORK alike) the step goes on while the solver makes progress, within the
+     * step budget (integrate, ark_integrate), and says so itself when it gives up: logged as
+     * a Discard, this went to the importer beside a step that returned fmi2OK */
+    if (kfrt_log_on(m, KF_LOG_ALL))
+      kfrt_log(m, fmi2OK, KF_LOG_ALL, "%s %s (%d): %s", module, function, error_code, msg);
   } else {
     fmi2Status st = m->cv_msg_status;
     kfrt_log(m, st, st == fmi2Discard ? KF_LOG_STATUS_DISCARD : KF_LOG_STATUS_ERROR,

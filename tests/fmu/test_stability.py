@@ -267,3 +267,12 @@ def test_erk_keeps_the_tolerance_or_refuses(sat):
     assert status == [fmi2Discard]
     assert any("step budget" in m and "too fast or stiff" in m for m in msgs), msgs
     assert np.array_equal(after, run[0])
+
+
+def test_no_failure_message_beside_a_passing_step(sat):
+    """the boom 10^8 stiffer with BDF at rtol 1e-7: CVODE's own bound of internal steps per
+    call is passed and the step goes on to its end, fmi2OK; no message with the status of a
+    failure may reach the importer beside it (a Discard message once did)"""
+    _, status, _, _ = cs(sat, 1e8, 0, 1e-7, n=1)
+    assert status == [fmi2OK]
+    assert not [m for _, s, m in LOG if s > fmi2Warning], LOG
