@@ -622,6 +622,39 @@ static void test_forced_solvers(void) {
   CHECK(st[0] == 10 && !rt_log_has(&log_, "stability bound"));
 }
 
+/* the switch from Adams to BDF is part of the FMU state: restored into an instance that has
+ * not switched, the steps go on with BDF, without a new check and warning */
+static void test_adams_switch_in_state(void) {
+  const fmi2ValueReference ivr = KF_IVR_SOLVER, pv[3] = {VR_WPOS, VR_WNEG, VR_ZETA}, f = VR_F;
+  const fmi2Integer adams = KF_SOLVER_ADAMS;
+  const double pval[3] = {1000.0, 1000.0, 50.0}, F = 2e6;
+  fmi2Component c[2];
+  for (int i = 0; i < 2; i++) {
+    c[i] = api.Instantiate("cs", fmi2CoSimulation, kf_guid, "", &cb, 0, 0);
+    CHECK(c[i] != NULL);
+    CHECK(api.SetInteger(c[i], &ivr, 1, &adams) == fmi2OK);
+    CHECK(api.SetReal(c[i], pv, 3, pval) == fmi2OK);
+    CHECK(api.SetupExperiment(c[i], fmi2True, 1e-6, 0.0, fmi2False, 0.0) == fmi2OK);
+    CHECK(api.EnterInitializationMode(c[i]) == fmi2OK);
+    CHECK(api.ExitInitializationMode(c[i]) == fmi2OK);
+    CHECK(api.SetReal(c[i], &f, 1, &F) == fmi2OK);
+  }
+  rt_log_clear(&log_);
+  CHECK(api.DoStep(c[0], 0.0, 0.05, fmi2True) == fmi2Warning);
+  CHECK(rt_log_count(&log_, "stiff for Adams") == 1);
+  fmi2FMUstate s = NULL;
+  CHECK(api.GetFMUstate(c[0], &s) == fmi2OK);
+  CHECK(api.SetFMUstate(c[1], s) == fmi2OK);
+  CHECK(api.DoStep(c[1], 0.05, 0.05, fmi2True) == fmi2OK);
+  CHECK(api.DoStep(c[0], 0.05, 0.05, fmi2True) == fmi2OK);
+  CHECK(rt_log_count(&log_, "stiff for Adams") == 1);
+  double x[2][2];
+  for (int i = 0; i < 2; i++) get_xv(c[i], &x[i][0], &x[i][1]);
+  CHECK(x[0][0] == x[1][0] && x[0][1] == x[1][1]);
+  CHECK(api.FreeFMUstate(c[0], &s) == fmi2OK);
+  for (int i = 0; i < 2; i++) api.FreeInstance(c[i]);
+}
+
 int main(void) {
   api = rt_api_linked();
   cb = rt_callbacks(&log_);
@@ -633,6 +666,7 @@ int main(void) {
   test_input_derivatives();
   test_stiffness_detection();
   test_forced_solvers();
+  test_adams_switch_in_state();
   if (kf_nz > 0) test_events();
   test_reinit_policy();
   test_nonfinite();
