@@ -12,9 +12,10 @@
  *       32    24  nx, np, ni, ny, nz, nc (int32)
  *       56     4  fmi2Type of the instance that saved it
  *       60     4  runtime flags: 1 = new inputs set since the last step, 2 = the explicit
- *                 Runge-Kutta method was found too slow for the model (solver auto), 4 = the
- *                 forced Adams method was found stiff and BDF took over, 8 = the forced
- *                 explicit method's stiffness warning was given
+ *                 Runge-Kutta method was found too slow for the model (solver auto); bits
+ *                 2-3 the explicit method's order raise, 4-6 the busy steps in a row;
+ *                 128 = the forced Adams method was found stiff and BDF took over,
+ *                 256 = the forced explicit method's stiffness warning was given
  *       64    24  state machine state, solver, toleranceDefined, stopTimeDefined,
  *                 a-step-was-made, status of the last step (int32)
  *       88    40  t, rtol, startTime, stopTime, lastSuccessfulTime (double)
@@ -101,8 +102,9 @@ static void write_blob(const kf_inst* m, unsigned char* b) {
   put32(b, 48, kf_nz);
   put32(b, 52, kf_nc);
   put32(b, 56, (int32_t)m->type);
-  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0) | (m->adams_stiff ? 4 : 0) |
-                    (m->erk_warned ? 8 : 0));
+  put32(b, 60, (m->new_inputs ? 1 : 0) | (m->ark_stiff ? 2 : 0) | ((m->erk_raised & 3) << 2) |
+                 ((m->erk_busy & 7) << 4) | (m->adams_stiff ? 128 : 0) |
+                 (m->erk_warned ? 256 : 0));
   put32(b, 64, m->state);
   put32(b, 68, m->solver);
   put32(b, 72, m->tol_defined);
@@ -223,8 +225,10 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->last_ok_time = getd(b, 120);
   m->new_inputs = (get32(b, 60) & 1) != 0;
   m->ark_stiff = (get32(b, 60) & 2) != 0;
-  m->adams_stiff = (get32(b, 60) & 4) != 0;
-  m->erk_warned = (get32(b, 60) & 8) != 0;
+  m->erk_raised = (get32(b, 60) >> 2) & 3;
+  m->erk_busy = (get32(b, 60) >> 4) & 7;
+  m->adams_stiff = (get32(b, 60) & 128) != 0;
+  m->erk_warned = (get32(b, 60) & 256) != 0;
   m->ark_h = 0.0;
   /* input derivatives are not part of a state: the importer sets them again */
   for (int i = 0; i < kf_ni; i++) m->in_d1[i] = m->in_d2[i] = m->in_t0[i] = 0.0;
