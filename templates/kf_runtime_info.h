@@ -113,7 +113,9 @@ static inline const char* kf_log_category_description(int i) {
  * falls below the resolution of the time after 10^6 s (2.2e-16 x 10^6 s) and asks fmi2DoStep for
  * more internal steps than it may take (KF_MAX_STEPS_CEILING, kf_rt_cs.c) */
 #define KF_MAX_STEP_MIN 1e-9
-#define KF_MAX_STEP_DESCRIPTION "Co-Simulation: largest internal step of CVODE (0 = no limit)"
+#define KF_MAX_STEP_DESCRIPTION \
+  "Co-Simulation: largest internal step of the solver (0 = no limit); with solver.method 5 " \
+  "(RK4) the fixed step"
 /* Integer KF_IVR_SOLVER: how fmi2DoStep integrates.
  * 0 = CVODE BDF with Newton and the dense Jacobian (stiff), 1 = CVODE Adams-Moulton with
  * fixed-point iteration (non-stiff), 2 = automatic (the default): CVODE BDF for steps whose
