@@ -1,5 +1,5 @@
 """The spacecraft with its mechanical energy as an output, for the energy tests
-(test_energy.py) and the drift benchmark (tests/bench/bench_energy_drift.py).
+(test_energy_output.py) and the drift benchmark (tests/bench/bench_energy_drift.py).
 
 `energy` = kinetic() (every body, docs/model-format.md "Energy") + the two flexure springs'
 potential, which the model states (the generator cannot derive a potential from an arbitrary
