@@ -237,6 +237,12 @@ void kfrt_set_start_values(kf_inst* m) {
   m->erk_base = 0.0;
   m->erk_hold = KF_ERK_WINDOW; /* the first steps, with the first step size's guess, say little */
   m->stiff_next = 0;
+  m->adams_stiff = 0;
+  m->erk_warned = 0;
+  m->rk4_h = 0.0;
+  m->rk4_phash = 0;
+  m->check_next = 0;
+  m->n_cv_steps = 0;
 }
 
 /* ---- instance life cycle --------------------------------------------------------------- */
@@ -618,11 +624,11 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                  KF_SOLVER_NAME, kfrt_state_name(m->state));
       return fmi2Error;
     }
-    if (value[i] < KF_SOLVER_BDF || value[i] > KF_SOLVER_DIRK) {
+    if (value[i] < KF_SOLVER_BDF || value[i] > KF_SOLVER_RK4) {
       kfrt_error(m, "%s: %s = %d is not one of %d (BDF), %d (Adams), %d (automatic), "
-                 "%d (explicit Runge-Kutta), %d (implicit Runge-Kutta)", fn, KF_SOLVER_NAME,
-                 value[i], KF_SOLVER_BDF, KF_SOLVER_ADAMS, KF_SOLVER_AUTO, KF_SOLVER_ERK,
-                 KF_SOLVER_DIRK);
+                 "%d (explicit Runge-Kutta), %d (implicit Runge-Kutta), %d (fixed-step RK4)",
+                 fn, KF_SOLVER_NAME, value[i], KF_SOLVER_BDF, KF_SOLVER_ADAMS, KF_SOLVER_AUTO,
+                 KF_SOLVER_ERK, KF_SOLVER_DIRK, KF_SOLVER_RK4);
       return fmi2Error;
     }
   }
