@@ -678,6 +678,20 @@ static void test_order_choice(void) {
   CHECK(rt_log_count(&log_, "trying order") == rt_log_count(&log_, "back to order 2"));
   CHECK(!rt_log_has(&log_, "kept ("));
   CHECK(e < 1e-6);
+  /* 0.2 s steps at rtol 1e-4: order 3 pays and is kept, order 4 costs more and goes back, and no
+   * trial follows within the hold */
+  e = stiff_run(2.0, 0.0, 1e-4, 0.2, 200);
+  printf("auto, 0.2 s steps, rtol 1e-4: error %.2e, %d trials, %d kept, %d back\n", e,
+         rt_log_count(&log_, "trying order"), rt_log_count(&log_, "kept ("),
+         rt_log_count(&log_, "back to order"));
+  CHECK(rt_log_has(&log_, "trying order 3"));
+  CHECK(rt_log_has(&log_, "order 3 kept ("));
+  CHECK(rt_log_has(&log_, "trying order 4"));
+  CHECK(rt_log_has(&log_, "back to order 3"));
+  CHECK(rt_log_count(&log_, "trying order") == 2);
+  /* 40 s of an undamped oscillator at rtol 1e-4: the phase error accumulates (4e-2 measured on
+   * an amplitude of about 3); this only says no order change broke the run */
+  CHECK(e < 0.1);
 }
 
 int main(void) {
