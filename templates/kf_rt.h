@@ -160,6 +160,9 @@ typedef struct kf_inst {
 
 /* ---- kf_rt_common.c ---- */
 
+/* a new window for the explicit method's order choice (kf_rt_cs.c erk_choose) */
+void kfrt_erk_window_forget(kf_inst* m);
+
 /* the instance behind c if it may call fn in its state (mask of KF_* bits), else NULL after
  * logging why; the caller returns fmi2Error */
 kf_inst* kfrt_enter(fmi2Component c, const char* fn, int mask);

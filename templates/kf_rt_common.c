@@ -232,10 +232,7 @@ void kfrt_set_start_values(kf_inst* m) {
   m->new_inputs = 0;
   m->ark_stiff = 0;
   m->erk_raised = 0;
-  m->erk_n = 0;
-  m->erk_evals = 0;
-  m->erk_base = 0.0;
-  m->erk_hold = KF_ERK_WINDOW; /* the first steps, with the first step size's guess, say little */
+  kfrt_erk_window_forget(m);
   m->stiff_next = 0;
   m->adams_stiff = 0;
   m->erk_warned = 0;
@@ -243,6 +240,16 @@ void kfrt_set_start_values(kf_inst* m) {
   m->rk4_phash = 0;
   m->check_next = 0;
   m->n_cv_steps = 0;
+}
+
+/* the explicit method's order choice starts a new window (at a reset, and on both sides of an
+ * FMU state): a trial in progress ends, keeping the order it tried, and the first window is
+ * skipped, since the first step size is a guess */
+void kfrt_erk_window_forget(kf_inst* m) {
+  m->erk_n = 0;
+  m->erk_evals = 0;
+  m->erk_base = 0.0;
+  m->erk_hold = KF_ERK_WINDOW;
 }
 
 /* ---- instance life cycle --------------------------------------------------------------- */

@@ -36,15 +36,6 @@
 
 const char* kfrt_real_name(unsigned vr); /* kf_rt_common.c */
 
-/* the explicit method's order choice starts a new window: a trial in progress ends, keeping
- * the order it tried */
-static void erk_window_forget(kf_inst* m) {
-  m->erk_n = 0;
-  m->erk_evals = 0;
-  m->erk_base = 0.0;
-  m->erk_hold = KF_ERK_WINDOW; /* the step size is forgotten too: its first guess says little */
-}
-
 #define KF_STATE_MAGIC "KFMUST\r\n"
 #define KF_STATE_VERSION 1u
 #define KF_STATE_HEADER 64u
@@ -235,7 +226,7 @@ static void read_blob(kf_inst* m, const unsigned char* b) {
   m->new_inputs = (get32(b, 60) & 1) != 0;
   m->ark_stiff = (get32(b, 60) & 2) != 0;
   m->erk_raised = (get32(b, 60) >> 2) & 3;
-  erk_window_forget(m);
+  kfrt_erk_window_forget(m);
   m->adams_stiff = (get32(b, 60) & 128) != 0;
   m->erk_warned = (get32(b, 60) & 256) != 0;
   m->ark_h = 0.0;
@@ -297,7 +288,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
   m->cv_reinit = 1;
   m->cv_inputs_only = 0;
   m->ark_h = 0.0;
-  erk_window_forget(m);
+  kfrt_erk_window_forget(m);
   return fmi2OK;
 }
 
