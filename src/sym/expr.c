@@ -1,6 +1,7 @@
 /* sym/expr: construction and canonical forms of the hash-consed expression DAG */
 #include "sym/expr.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -412,6 +413,14 @@ static sym_expr* group_constant_coefs(sym_ctx* ctx, term_pair* tp, size_t w, dou
   return r;
 }
 
+/* a sum of numbers that cancelled to within its own rounding: 0.6 - 0.2 - 0.4 gives 5.6e-17, a
+ * product of rotations whose exact entry is 0 gives 1.4e-17. Such a residue carries no digit of
+ * the exact value (its error bound, a few ulps of the largest term, is larger than itself), so it
+ * is 0: a term, or an operation in every user, fewer */
+static int cancelled(double sum, double mag) {
+  return sum == 0.0 || fabs(sum) <= 4.0 * DBL_EPSILON * mag;
+}
+
 sym_expr* sym_addn(sym_ctx* ctx, int n, sym_expr* const* terms) {
   size_t cap = 0;
   for (int i = 0; i < n; i++) {
@@ -420,14 +429,16 @@ sym_expr* sym_addn(sym_ctx* ctx, int n, sym_expr* const* terms) {
   }
   term_pair* tp = malloc((cap ? cap : 1) * sizeof *tp);
   if (!tp) return sym_fail(ctx, base_oom_message());
-  double cst = 0.0;
+  double cst = 0.0, cmag = 0.0;
   size_t m = 0;
   for (int i = 0; i < n; i++) {
     sym_expr* e = terms[i];
     if (e->kind == SYM_NUM) {
       cst += e->num;
+      cmag += fabs(e->num);
     } else if (e->kind == SYM_ADD) {
       cst += e->num;
+      cmag += fabs(e->num);
       for (uint32_t k = 0; k < e->n; k++) {
         tp[m].term = strip_coef(ctx, e->args[k], &tp[m].coef);
         m++;
@@ -441,14 +452,18 @@ sym_expr* sym_addn(sym_ctx* ctx, int n, sym_expr* const* terms) {
   size_t w = 0;
   for (size_t i = 0; i < m;) {
     sym_expr* t = tp[i].term;
-    double c = 0.0;
-    while (i < m && tp[i].term == t) c += tp[i++].coef;
-    if (c == 0.0) continue;
+    double c = 0.0, mag = 0.0;
+    for (; i < m && tp[i].term == t; i++) {
+      c += tp[i].coef;
+      mag += fabs(tp[i].coef);
+    }
+    if (cancelled(c, mag)) continue;
     if (small_active(ctx) && t->small >= 2) continue;
     tp[w].term = t;
     tp[w].coef = c;
     w++;
   }
+  if (cancelled(cst, cmag)) cst = 0.0;
   sym_expr* r = w >= 2 && !ctx->no_grouping ? group_constant_coefs(ctx, tp, w, cst) : NULL;
   if (r) {
     free(tp);

@@ -11,14 +11,16 @@
  *  3. optionally, pairs of factors (or terms) common to several n-ary products (or sums) are
  *     extracted greedily into new nodes (Re-Pair: most frequent pair first, bucket queue), and
  *     the aliases this leaves are bypassed again;
- *  4. the IR is scheduled (post-order DFS over the outputs, a temporary for every node used
+ *  4. optionally, factors common to several terms of a sum whose products are used nowhere else
+ *     are taken out of it (tape_factor.c: a*x + b*x -> (a + b)*x), and aliases bypassed again;
+ *  5. the IR is scheduled (post-order DFS over the outputs, a temporary for every node used
  *     twice or more and every intermediate-variable definition) and each statement is turned
  *     into a small tree of C operators (ctree). References carry a sign, which sums, products
  *     and odd powers absorb; a temporary whose value is negative holds its magnitude when all
  *     its consumers can take the sign. The printer, the op counter and the evaluator all walk
  *     the ctrees, so the counts are exactly the operators in the printed text.
- * Every rewrite is exact in IEEE arithmetic except reassociation (pairs, like terms), which
- * changes results by rounding only.
+ * Every rewrite is exact in IEEE arithmetic except reassociation (pairs, like terms, factors),
+ * which changes results by rounding only.
  *
  * Sign function: printed as `kf_sign(x)` (sym_fn_table's c_name); the emitter must define
  *   static double kf_sign(double x) { return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0); }
@@ -553,6 +555,7 @@ sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs) {
 sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
                               const sym_tape_opts* opts) {
   int pairs = !(opts && opts->no_pair_cse);
+  int factor = !(opts && opts->no_factor);
   sym_tape* t = calloc(1, sizeof *t);
   if (!t) return NULL;
   t->ctx = ctx;
@@ -569,6 +572,8 @@ sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
   if (g.ok) tape_alias_bypass(&g, nout, out_ir);
   if (g.ok && pairs) tape_pair_cse(&g, nout, out_ir);
   if (g.ok && pairs) tape_alias_bypass(&g, nout, out_ir); /* pairs can leave -t behind */
+  if (g.ok && factor) tape_factor_sums(&g, nout, out_ir);
+  if (g.ok && factor) tape_alias_bypass(&g, nout, out_ir); /* and factors -y */
   int ok = g.ok && schedule(&g, t, nout, out_ir);
   free(g.nd);
   free(g.arg);

@@ -35,6 +35,7 @@ sym_tape* sym_tape_build(sym_ctx* ctx, int nout, sym_expr* const* outs);
 /* the same with options (NULL: the defaults of sym_tape_build) */
 typedef struct {
   int no_pair_cse; /* 1: no pairwise CSE (to measure what it gains) */
+  int no_factor;   /* 1: no common factors taken out of sums (likewise) */
 } sym_tape_opts;
 sym_tape* sym_tape_build_opts(sym_ctx* ctx, int nout, sym_expr* const* outs,
                               const sym_tape_opts* opts);

@@ -1,4 +1,5 @@
 /* sym/tape internals shared by tape_ir.c (lowering, aliases), tape_cse.c (pairwise CSE),
+ * tape_factor.c (common factors),
  * tape.c (ctrees, scheduling, building, counting, evaluation) and tape_print.c (C text);
  * not for other files. The stages are described at the top of tape.c. */
 #ifndef KF_SYM_TAPE_INTERNAL_H
@@ -154,5 +155,8 @@ void tape_alias_bypass(ir* g, int nout, int32_t* out_ir);
 
 /* tape_cse.c */
 void tape_pair_cse(ir* g, int nout, const int32_t* out_ir);
+
+/* tape_factor.c */
+void tape_factor_sums(ir* g, int nout, const int32_t* out_ir);
 
 #endif

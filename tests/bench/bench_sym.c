@@ -240,7 +240,7 @@ static tape_run run_tape(sym_ctx* c, int n, sym_expr* const* es, int pair) {
   tape_run r;
   memset(&r, 0, sizeof r);
   r.build_ms = r.count_ms = r.print_ms = 1e300;
-  sym_tape_opts opts = {!pair};
+  sym_tape_opts opts = {!pair, 0};
   sym_tape* t = NULL;
   for (int rep = 0; rep < 3; rep++) {
     sym_tape_free(t);

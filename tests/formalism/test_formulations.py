@@ -127,8 +127,8 @@ def test_mixed_on_the_humanoid_tree(kanefmu, tmp_path):
     assert _total(x) < min(_total(s["kane"]), _total(s["recursive"])), s
     assert (s["adds"], s["muls_divs_funs"]) == (x["adds"], x["muls_divs_funs"])
     # the README's counts, as ceilings
-    for key, (adds, mdf) in (("mixed", (4537, 6029)), ("recursive", (4827, 6195)),
-                             ("kane", (6228, 8670))):
+    for key, (adds, mdf) in (("mixed", (4475, 5883)), ("recursive", (4783, 6131)),
+                             ("kane", (6173, 8419))):
         assert s[key]["adds"] <= adds and s[key]["muls_divs_funs"] <= mdf, (key, s[key])
     for f in ("kane", "recursive"):
         forced = stats(kanefmu, path, f)

@@ -37,6 +37,17 @@ int main(void) {
   CHECK(sym_add(c, sym_num(c, 2), sym_num(c, 3)) == sym_num(c, 5));
   CHECK(sym_mul(c, sym_mul(c, two, x), sym_num(c, 3)) == sym_mul(c, sym_num(c, 6), x));
   CHECK(sym_fun1(c, SYM_COS, sym_zero(c)) == sym_one(c));
+  /* numbers that cancel to within their rounding are 0: 0.6 - 0.2 - 0.4 is 5.6e-17 in doubles, and
+   * so is that coefficient of x (a product of rotations whose exact entry is 0); a residue above a
+   * few ulps of the terms is kept, and so is a small number that nothing cancelled */
+  sym_expr* p6 = sym_num(c, 0.6), *m2 = sym_num(c, -0.2), *m4 = sym_num(c, -0.4);
+  CHECK(0.6 - 0.2 - 0.4 != 0.0);
+  CHECK(sym_is_zero(sym_addn(c, 3, (sym_expr*[]){p6, m2, m4})));
+  CHECK(sym_addn(c, 4, (sym_expr*[]){sym_mul(c, p6, x), sym_mul(c, m2, x), sym_mul(c, m4, x), y}) ==
+        y);
+  CHECK(sym_add(c, sym_add(c, sym_num(c, 1.0), sym_num(c, -1.0 + 1e-14)), x) ==
+        sym_add(c, sym_num(c, 1.0 - (1.0 - 1e-14)), x));
+  CHECK(sym_add(c, sym_num(c, 1e-17), x)->num == 1e-17);
   /* collecting like terms inside sums: 2xy + 3yx = 5xy */
   sym_expr* xy = sym_mul(c, x, y);
   CHECK(sym_add(c, sym_mul(c, two, xy), sym_mul(c, sym_num(c, 3), sym_mul(c, y, x))) ==

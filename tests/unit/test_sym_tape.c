@@ -11,7 +11,8 @@
 #include "sym/expr.h"
 #include "sym/tape.h"
 
-static const sym_tape_opts no_pairs = {1};
+static const sym_tape_opts no_pairs = {1, 1};
+static const sym_tape_opts no_factor = {0, 1};
 
 /* ---- names: q[i], u[i], p[i], c[i], t; short names for the hand-checked examples ---- */
 static void c_name(void* ud, base_buf* b, const sym_expr* s) {
@@ -276,6 +277,27 @@ static void hand_checked(void) {
   CHECK_TEXT(c, 3, o,
              "const double z0 = 2.0*a + b;\ny[0] = z0;\ny[1] = c - z0;\ny[2] = 3.0*a + b;\n", 3, 2,
              0, 0, 4);
+  /* common factors out of sums: x*a + x*b costs one multiply, not two */
+  o[0] = sym_add(c, sym_mul(c, x, a), sym_mul(c, x, b));
+  CHECK_TEXT(c, 1, o, "y[0] = x*(b + a);\n", 1, 1, 0, 0, 1);
+  CHECK_TEXT_OPTS(&no_factor, c, 1, o, "y[0] = b*x + a*x;\n", 1, 2, 0, 0, 1);
+  /* the most frequent factor first, then the inner sum again; a common coefficient goes out too */
+  o[0] = sym_addn(c, 4, (sym_expr*[]){sym_muln(c, 3, (sym_expr*[]){two, x, sym_mul(c, a, d)}),
+                                      sym_muln(c, 3, (sym_expr*[]){two, x, sym_mul(c, b, d)}),
+                                      sym_muln(c, 3, (sym_expr*[]){two, x, cc}), e});
+  CHECK_TEXT(c, 1, o, "y[0] = e + 2.0*x*(d*(a + b) + c);\n", 3, 3, 0, 0, 1);
+  /* a common denominator */
+  o[0] = sym_add(c, sym_div(c, a, x), sym_div(c, sym_mul(c, b, cc), x));
+  CHECK_TEXT(c, 1, o, "y[0] = (b*c + a)/x;\n", 1, 1, 1, 0, 1);
+  /* not where it saves nothing (x alone over y), nor a product used elsewhere, nor an
+   * intermediate variable's definition */
+  o[0] = sym_add(c, sym_div(c, x, a), sym_div(c, x, b));
+  CHECK_TEXT(c, 1, o, "y[0] = x/b + x/a;\n", 1, 0, 2, 0, 1);
+  o[0] = sym_add(c, sym_mul(c, x, a), sym_mul(c, x, b));
+  o[1] = sym_mul(c, x, a);
+  CHECK_TEXT(c, 2, o, "const double z0 = a*x;\ny[0] = b*x + z0;\ny[1] = z0;\n", 1, 2, 0, 0, 3);
+  o[0] = sym_add(c, sym_interm(c, sym_mul(c, x, a)), sym_mul(c, x, b));
+  CHECK_TEXT(c, 1, o, "const double z0 = a*x;\ny[0] = b*x + z0;\n", 1, 2, 0, 0, 2);
   /* signs travel to where they are free: -a*b named once and used by two sums is not a
    * negation but two subtractions; an all-negative sum is stored as its magnitude */
   sym_expr* nab = sym_interm(c, sym_neg(c, sym_mul(c, a, b)));
