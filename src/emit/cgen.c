@@ -457,6 +457,7 @@ enum { PIECE_STMTS = 400 };
 
 typedef struct {
   const char* attr;              /* qualifiers before the return type, e.g. "static" or "" */
+  int hot;                       /* KF_HOT on the function, or on its pieces when it has them */
   const char* pattr;             /* qualifiers of the pieces (which are static) */
   const char* name;              /* function name */
   const char* params;            /* parameter list, without parentheses */
@@ -489,7 +490,8 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
   }
   seg_mark(nm->segs, out, SEG_ONE, 0); /* what came before: a comment on the function */
   if (npieces == 1 || out->failed) {
-    base_buf_printf(out, "%s%svoid %s(%s) {\n", f->attr, *f->attr ? " " : "", f->name, f->params);
+    base_buf_printf(out, "%s%s%svoid %s(%s) {\n", f->hot ? "KF_HOT " : "", f->attr,
+                    *f->attr ? " " : "", f->name, f->params);
     base_buf body = {0};
     if (t && !out->failed)
       sym_tape_print_c_notes(&body, t, tg, leaf_name, nm, 2, note, (void*)f->lb);
@@ -513,14 +515,16 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
     /* the pieces have external linkage (hidden by the build's -fvisibility): the parts of a
      * model.c compiled in parts call each other's */
     for (int i = 0; i < npieces; i++)
-      base_buf_printf(out, "%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w);\n", f->pattr,
-                      *f->pattr ? " " : "", f->name, i, f->params);
+      base_buf_printf(out, "%s%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w);\n",
+                      f->hot ? "KF_HOT " : "", f->pattr, *f->pattr ? " " : "", f->name, i,
+                      f->params);
     base_buf_puts(out, "\n");
     seg_mark(nm->segs, out, SEG_COMMON, 0);
     for (int i = 0; i < npieces; i++) {
       base_buf_printf(out, "/* %s, part %d of %d */\n", f->name, i + 1, npieces);
-      base_buf_printf(out, "%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w) {\n",
-                      f->pattr, *f->pattr ? " " : "", f->name, i, f->params);
+      base_buf_printf(out, "%s%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w) {\n",
+                      f->hot ? "KF_HOT " : "", f->pattr, *f->pattr ? " " : "", f->name, i,
+                      f->params);
       base_buf body = {0};
       sym_tape_print_c_range(&body, t, tg, leaf_name, nm, 2, bounds[i], bounds[i + 1], slot,
                              "kf_w", note, (void*)f->lb);
@@ -590,7 +594,7 @@ static void tangent_and_jacobian(base_buf* out, sym_ctx* ctx, const char* fname,
   static const char* const targn[] = {"t", "x", "p", "c", "in", "s", "ds", NULL};
   char params[160];
   snprintf(params, sizeof params, "%s, const double* s, double* ds", args);
-  fn_sig sig = {"KF_RARELY_RUN static", "KF_RARELY_RUN", fname, params, targn, "ds", target,
+  fn_sig sig = {"KF_RARELY_RUN static", 0, "KF_RARELY_RUN", fname, params, targn, "ds", target,
                 NULL, NULL};
   emit_split_fn(out, ctx, &sig, ne, d, nm, count);
   int nv = sd->nx + ni;
@@ -769,6 +773,17 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                 "#else\n"
                 "#define KF_RARELY_RUN\n"
                 "#endif\n"
+                "/* the derivative code is compiled twice on x86-64 Linux, for AVX and for the baseline,\n"
+                " * and the loader picks one by the CPU (GNU ifunc): the same IEEE operations in the same\n"
+                " * order (AVX alone has no FMA), so both give the same bits; AVX's three-operand form\n"
+                " * saves the register copies. -DKF_NO_CLONES compiles the baseline only */\n"
+                "#if defined(__x86_64__) && defined(__linux__) && defined(__GLIBC__) && \\\n"
+                "    !defined(KF_NO_CLONES) && ((defined(__clang__) && __clang_major__ >= 14) || \\\n"
+                "                               (!defined(__clang__) && __GNUC__ >= 8))\n"
+                "#define KF_HOT __attribute__((target_clones(\"avx\", \"default\")))\n"
+                "#else\n"
+                "#define KF_HOT\n"
+                "#endif\n"
                 "/* pieces of a long function stay functions of their own (bounded compile time) */\n"
                 "#if defined(__GNUC__)\n"
                 "#define KF_PIECE __attribute__((noinline))\n"
@@ -852,13 +867,13 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
   snprintf(params_dx, sizeof params_dx, "%s, double* dx", args);
   snprintf(params_y, sizeof params_y, "%s, double* y", args);
   labels lb = step3_labels(s);
-  fn_sig sig_dx = {"", "", "kf_derivatives", params_dx, dx_args, "dx", state_name,
+  fn_sig sig_dx = {"", 1, "", "kf_derivatives", params_dx, dx_args, "dx", state_name,
                    lb.text ? &lb : NULL, s};
   emit_split_fn(out, ctx, &sig_dx, nx, dx, &nm, &st.derivatives);
   free_labels(&lb);
 
   base_buf_puts(out, "/* the outputs of the model file, in its order */\n");
-  fn_sig sig_y = {"", "", "kf_outputs", params_y, y_args, "y", output_name, NULL, NULL};
+  fn_sig sig_y = {"", 0, "", "kf_outputs", params_y, y_args, "y", output_name, NULL, NULL};
   emit_split_fn(out, ctx, &sig_y, ny, ys, &nm, &st.outputs);
 
   base_buf_puts(out, "/* one indicator per condition of a piecewise if: it changes sign at the switch */\n");

@@ -7,18 +7,23 @@ work per step that a parameter change alone decides:
   enum constant of its position; kf_derivatives has its kinematics and dynamics sections and
   marks M[i][j], f[i], 1/D[i] as equations.txt names them;
 - `(void)` only for arguments the function does not use;
-- the same model gives the same bytes.
+- the same model gives the same bytes;
+- the derivative code is compiled for AVX and for the baseline, and both give the same bits.
 """
 
 import json
+import platform
 import re
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from ref import generated
+
 MODELS = sorted((Path(__file__).resolve().parents[2] / "models").glob("*/*.xml"))
-FUNCTION = re.compile(r"^(?:(?:KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) (\w+)\(([^;{}]*?)\) \{\n(.*?)^\}",
+FUNCTION = re.compile(r"^(?:(?:KF_HOT|KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) (\w+)\(([^;{}]*?)\) \{\n(.*?)^\}",
                       re.S | re.M)
 STATEMENT = re.compile(r"^\s*(?:const double (z\d+)|(\w+\[\w+\])) = (.*?);(?: /\* [^*]* \*/)?$")
 CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log", "fabs",
@@ -96,3 +101,50 @@ def test_generated_model_c(kanefmu, model, tmp_path):
             assert voided != used, f"{f}: argument {a} {'used' if used else 'unused'} " \
                                    f"{'but' if voided == used and used else 'and'} " \
                                    f"{'(void)-cast' if voided else 'not (void)-cast'}"
+
+
+def _cpu_has_avx():
+    try:
+        flags = next(ln for ln in Path("/proc/cpuinfo").read_text().splitlines()
+                     if ln.startswith("flags"))
+    except (OSError, StopIteration):
+        return False
+    return " avx " in flags + " "
+
+
+@pytest.mark.parametrize("stem", ["satellite", "chain10", "car"])
+def test_the_avx_clone_gives_the_baselines_bits(kanefmu, stem, tmp_path):
+    """kf_derivatives (or, when it is cut into pieces, each piece) is compiled twice, for AVX
+    and for the baseline, and the loader picks by the CPU. The clones must be there, and the
+    derivatives must be the same bits whichever runs: the library with clones, the baseline
+    alone (-DKF_NO_CLONES) and the AVX code alone (-DKF_NO_CLONES -mavx), at random states."""
+    if platform.machine() != "x86_64" or platform.system() != "Linux":
+        pytest.skip("the clones are made on x86-64 Linux only")
+    model = next(m for m in MODELS if m.stem == stem)
+    code = generate(kanefmu, model, tmp_path / "gen")
+    split = "kf_derivatives_part0" in code
+    assert (stem == "chain10") == split  # both shapes are covered
+    variants = {"clones": (), "baseline": ("-DKF_NO_CLONES",)}
+    if _cpu_has_avx():
+        variants["avx"] = ("-DKF_NO_CLONES", "-mavx")
+    libs = {}
+    for name, flags in variants.items():
+        d = tmp_path / name
+        d.mkdir()
+        (d / "model.c").write_text(code)
+        libs[name] = generated.compile_model(d / "model.c", extra_flags=("-O2", *flags))
+    syms = subprocess.run(["nm", str(libs["clones"])], capture_output=True, text=True,
+                          check=True).stdout
+    hot = "kf_derivatives_part0" if split else "kf_derivatives"
+    assert re.search(rf"\b{hot}\.avx\b", syms) and re.search(rf"\b{hot}\.default\b", syms), syms
+    assert not re.search(rf"\b{hot}\.avx\b", subprocess.run(
+        ["nm", str(libs["baseline"])], capture_output=True, text=True, check=True).stdout)
+    loaded = {k: generated.Compiled(v) for k, v in libs.items()}
+    rng = np.random.default_rng(7)
+    ref = loaded["baseline"]
+    for _ in range(50):
+        x = rng.uniform(-1.5, 1.5, ref.nx)
+        want = ref.derivatives(0.3, x).view(np.uint64)
+        for name, lib in loaded.items():
+            got = lib.derivatives(0.3, x).view(np.uint64)
+            assert np.array_equal(got, want), (name, x)

@@ -69,7 +69,7 @@ def c_ops(code, fn):
     """operators of function fn in the generated C, counted on the text: a binary + or -, a
     sign change of a variable and a comparison are each an add (a negative number is not), * a
     multiply, / a divide, name( a call; one assignment per statement"""
-    head = r"\n(?:(?:KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) %s\(.*?\) \{\n(.*?)\n\}\n"
+    head = r"\n(?:(?:KF_HOT|KF_RARELY_RUN|KF_PIECE) )*(?:static )?(?:void|int) %s\(.*?\) \{\n(.*?)\n\}\n"
     # a long function is split into pieces fn_part0, fn_part1, ... that it calls in turn
     parts = re.findall(head % (fn + r"_part\d+"), code, re.S)
     body = "\n".join(parts) if parts else re.search(head % fn, code, re.S).group(1)
