@@ -514,10 +514,11 @@ static void emit_split_fn(base_buf* out, sym_ctx* ctx, const fn_sig* f, int n, s
     pargn[(na < 14 ? na : 14) + 1] = NULL;
     /* the pieces have external linkage (hidden by the build's -fvisibility): the parts of a
      * model.c compiled in parts call each other's */
+    /* declared without KF_HOT: GCC makes a dispatcher wherever it sees target_clones, and one
+     * in a part that does not define the piece would call clones it cannot see */
     for (int i = 0; i < npieces; i++)
-      base_buf_printf(out, "%s%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w);\n",
-                      f->hot ? "KF_HOT " : "", f->pattr, *f->pattr ? " " : "", f->name, i,
-                      f->params);
+      base_buf_printf(out, "%s%sKF_PIECE void %s_part%d(%s, double* restrict kf_w);\n", f->pattr,
+                      *f->pattr ? " " : "", f->name, i, f->params);
     base_buf_puts(out, "\n");
     seg_mark(nm->segs, out, SEG_COMMON, 0);
     for (int i = 0; i < npieces; i++) {
@@ -776,10 +777,10 @@ base_code emit_model_body(base_buf* out, base_diags* diags, const mb_system* s, 
                 "/* the derivative code is compiled twice on x86-64 Linux, for AVX and for the baseline,\n"
                 " * and the loader picks one by the CPU (GNU ifunc): the same IEEE operations in the same\n"
                 " * order (AVX alone has no FMA), so both give the same bits; AVX's three-operand form\n"
-                " * saves the register copies. -DKF_NO_CLONES compiles the baseline only */\n"
+                " * saves the register copies. GCC only: clang 14 names the dispatcher of an external\n"
+                " * function kf_derivatives.ifunc, not kf_derivatives. -DKF_NO_CLONES: the baseline */\n"
                 "#if defined(__x86_64__) && defined(__linux__) && defined(__GLIBC__) && \\\n"
-                "    !defined(KF_NO_CLONES) && ((defined(__clang__) && __clang_major__ >= 14) || \\\n"
-                "                               (!defined(__clang__) && __GNUC__ >= 8))\n"
+                "    !defined(KF_NO_CLONES) && !defined(__clang__) && __GNUC__ >= 8\n"
                 "#define KF_HOT __attribute__((target_clones(\"avx\", \"default\")))\n"
                 "#else\n"
                 "#define KF_HOT\n"

@@ -14,6 +14,7 @@ work per step that a parameter change alone decides:
 import json
 import platform
 import re
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -117,22 +118,25 @@ def test_the_avx_clone_gives_the_baselines_bits(kanefmu, stem, tmp_path):
     """kf_derivatives (or, when it is cut into pieces, each piece) is compiled twice, for AVX
     and for the baseline, and the loader picks by the CPU. The clones must be there, and the
     derivatives must be the same bits whichever runs: the library with clones, the baseline
-    alone (-DKF_NO_CLONES) and the AVX code alone (-DKF_NO_CLONES -mavx), at random states."""
+    alone (-DKF_NO_CLONES), the AVX code alone (-DKF_NO_CLONES -mavx) and clang's (which gets no
+    clones: clang 14 leaves no symbol kf_derivatives for them), at random states."""
     if platform.machine() != "x86_64" or platform.system() != "Linux":
         pytest.skip("the clones are made on x86-64 Linux only")
     model = next(m for m in MODELS if m.stem == stem)
     code = generate(kanefmu, model, tmp_path / "gen")
     split = "kf_derivatives_part0" in code
     assert (stem == "chain10") == split  # both shapes are covered
-    variants = {"clones": (), "baseline": ("-DKF_NO_CLONES",)}
+    variants = {"clones": (None, ()), "baseline": (None, ("-DKF_NO_CLONES",))}
     if _cpu_has_avx():
-        variants["avx"] = ("-DKF_NO_CLONES", "-mavx")
+        variants["avx"] = (None, ("-DKF_NO_CLONES", "-mavx"))
+    if shutil.which("clang"):  # the sanitizer tree's compiler: kf_derivatives must be there
+        variants["clang"] = ("clang", ())
     libs = {}
-    for name, flags in variants.items():
+    for name, (cc, flags) in variants.items():
         d = tmp_path / name
         d.mkdir()
         (d / "model.c").write_text(code)
-        libs[name] = generated.compile_model(d / "model.c", extra_flags=("-O2", *flags))
+        libs[name] = generated.compile_model(d / "model.c", cc=cc, extra_flags=("-O2", *flags))
     syms = subprocess.run(["nm", str(libs["clones"])], capture_output=True, text=True,
                           check=True).stdout
     hot = "kf_derivatives_part0" if split else "kf_derivatives"
