@@ -15,9 +15,9 @@ import ctypes
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Model
 
 import cosim_util as cu
+from ref.me_rk4 import MEDerivatives, rk4_steps
 
 H = 1e-3
 T_END = 1.0
@@ -41,46 +41,20 @@ def rk4_reference(plant, work, torque, sub):
     the ME interface; torque(x) gives (Tclock, Tcamera) from the state at the step's start"""
     md = read_model_description(str(plant))
     d = extract(str(plant), str(work / f"me_{sub}_{id(torque)}"))
-    m = FMU2Model(guid=md.guid, unzipDirectory=d,
-                  modelIdentifier=md.modelExchange.modelIdentifier, instanceName="rk4")
     vr = {v.name: v.valueReference for v in md.modelVariables}
     names = [v.name for v in md.modelVariables if v.valueReference < len(md.derivatives)
              and v.causality == "local" and not v.name.startswith("der(")]
-    m.instantiate()
-    m.setupExperiment(startTime=0.0)
-    m.enterInitializationMode()
-    m.exitInitializationMode()
-    m.newDiscreteStates()
-    m.enterContinuousTimeMode()
-    nx = len(md.derivatives)
-    xc, dxc = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
-    m.getContinuousStates(xc, nx)
-    x = np.array(xc)
+    f = MEDerivatives(md, d)
+    x = f.states()
     n = int(round(T_END / H))
-    out = np.empty((n + 1, nx))
+    out = np.empty((n + 1, f.nx))
     out[0] = x
-    dt = H / sub
-
-    def f(t, y):
-        m.setTime(t)
-        xc[:] = y
-        m.setContinuousStates(xc, nx)
-        m.getDerivatives(dxc, nx)
-        return np.array(dxc)
-
     col = {nm: i for i, nm in enumerate(names)}
     for k in range(n):
-        m.setReal([vr["Tclock"], vr["Tcamera"]], list(torque(x, col)))
-        for j in range(sub):
-            ts = k * H + j * dt
-            k1 = f(ts, x)
-            k2 = f(ts + dt / 2, x + dt / 2 * k1)
-            k3 = f(ts + dt / 2, x + dt / 2 * k2)
-            k4 = f(ts + dt, x + dt * k3)
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        f.m.setReal([vr["Tclock"], vr["Tcamera"]], list(torque(x, col)))
+        x = rk4_steps(f, k * H, x, H / sub, sub)
         out[k + 1] = x
-    m.terminate()
-    m.freeInstance()
+    f.free()
     return {out_name: out[:, col[s]] for out_name, s in STATE_OF.items()}
 
 

@@ -17,6 +17,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 from fmu_models import MODELS, build
+from ref.me_rk4 import MEDerivatives, rk4_steps
 
 H = 1e-3
 T_END = 6.0
@@ -66,45 +67,22 @@ def rk4_zoh(md, d, u, sub=2, du=None):
     """states after every step: RK4 on fmi2GetDerivatives, u[k] held over step k; with du
     (per step, the inputs' first and second derivatives at its start), the input over step k is
     the polynomial u[k] + du[k][0] s + du[k][1] s^2 / 2, s the time since the step's start"""
-    m = new(md, d, FMU2Model, "rk4")
     vin = [md.modelVariables[i].valueReference for i, v in enumerate(md.modelVariables)
            if v.causality == "input"]
-    m.setupExperiment(startTime=0.0)
-    m.enterInitializationMode()
-    m.exitInitializationMode()
-    m.newDiscreteStates()
-    m.enterContinuousTimeMode()
-    nx = len(md.derivatives)
-    xc, dxc = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
-    m.getContinuousStates(xc, nx)
-    x = np.array(xc)
-    out = np.empty((len(u) + 1, nx))
+    f = MEDerivatives(md, d)
+    x = f.states()
+    out = np.empty((len(u) + 1, f.nx))
     out[0] = x
-    dt = H / sub
-
-    def f(t, y):
-        m.setTime(t)
-        if du is not None:
-            s = t - k * H
-            m.setReal(vin, list(u[k] + du[k][0] * s + du[k][1] * s * s / 2))
-        xc[:] = y
-        m.setContinuousStates(xc, nx)
-        m.getDerivatives(dxc, nx)
-        return np.array(dxc)
-
     for k in range(len(u)):
-        m.setReal(vin, list(u[k]))
-        t = k * H
-        for j in range(sub):
-            ts = t + j * dt
-            k1 = f(ts, x)
-            k2 = f(ts + dt / 2, x + dt / 2 * k1)
-            k3 = f(ts + dt / 2, x + dt / 2 * k2)
-            k4 = f(ts + dt, x + dt * k3)
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        f.m.setReal(vin, list(u[k]))
+        if du is not None:
+            def polynomial(t, k=k):
+                s = t - k * H
+                f.m.setReal(vin, list(u[k] + du[k][0] * s + du[k][1] * s * s / 2))
+            f.before = polynomial
+        x = rk4_steps(f, k * H, x, H / sub, sub)
         out[k + 1] = x
-    m.terminate()
-    m.freeInstance()
+    f.free()
     return out
 
 

@@ -22,17 +22,17 @@ worst state.
   (10^8) the step is refused with fmi2Discard naming the cause.
 """
 
-import ctypes
 import re
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2Discard, fmi2OK, fmi2Warning
+from fmpy.fmi2 import FMU2Slave, fmi2Discard, fmi2OK, fmi2Warning
 from scipy.integrate import solve_ivp
 
 import fmu_models as fm
+from ref.me_rk4 import MEDerivatives
 from test_fmu_api import CALLBACKS, LOG
 
 H = 0.01
@@ -67,13 +67,12 @@ def lam(sat, scale):
     lightly damped pair near +-5.44 sqrt(scale) i): numpy on central differences of
     fmi2GetDerivatives"""
     if scale not in _LAMBDA:
-        m, nx, f = me(sat, scale)
-        x0 = start_states(m, nx)
+        f = me(sat, scale)
+        x0 = f.states()
         eps = 1e-7 * np.maximum(1e-6, np.abs(x0))
         jac = np.column_stack([(f(0.0, x0 + e) - f(0.0, x0 - e)) / (2 * e[i])
                                for i, e in enumerate(np.diag(eps))])
-        m.terminate()
-        m.freeInstance()
+        f.free()
         _LAMBDA[scale] = float(np.abs(np.linalg.eigvals(jac)).max())
     return _LAMBDA[scale]
 
@@ -84,55 +83,29 @@ def bound(sat, scale, rtol):
 
 
 def me(sat, scale):
-    """a Model Exchange instance in continuous-time mode at the start state, the number of
-    states (value references 0 .. nx-1) and f(t, x) = fmi2GetDerivatives"""
+    """f(t, x) = fmi2GetDerivatives of a Model Exchange instance at the start state"""
     md, d, vr = sat
-    m = FMU2Model(guid=md.guid, unzipDirectory=d, modelIdentifier=md.modelExchange.modelIdentifier,
-                  instanceName="ref")
-    m.instantiate(callbacks=CALLBACKS)
     p = params(scale)
-    m.setReal([vr[k] for k in p], list(p.values()))
-    m.setupExperiment(startTime=0.0)
-    m.enterInitializationMode()
-    m.setReal([vr[k] for k in X0], list(X0.values()))
-    m.exitInitializationMode()
-    m.newDiscreteStates()
-    m.enterContinuousTimeMode()
-    nx = len(md.derivatives)
-    xc, dxc = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
-
-    def f(t, y):
-        m.setTime(t)
-        xc[:] = y
-        m.setContinuousStates(xc, nx)
-        m.getDerivatives(dxc, nx)
-        return np.array(dxc)
-
-    return m, nx, f
-
-
-def start_states(m, nx):
-    xc = (ctypes.c_double * nx)()
-    m.getContinuousStates(xc, nx)
-    return np.array(xc)
+    return MEDerivatives(md, d, name="ref", callbacks=CALLBACKS,
+                         params={vr[k]: v for k, v in p.items()},
+                         start={vr[k]: v for k, v in X0.items()})
 
 
 def reference(sat, scale, rtol):
     """the compared states after every step: DOP853 on fmi2GetDerivatives"""
     _, _, vr = sat
-    m, nx, f = me(sat, scale)
-    x = start_states(m, nx)
+    f = me(sat, scale)
+    x = f.states()
     # the states are the Real value references 0 .. nx-1 in order (kf_model.h)
     idx = [vr[n] for n in COMPARED]
     out = [x[idx]]
     for k in range(int(round(T_END / H))):
-        m.setReal([vr["Tclock"], vr["Tcamera"]], list(torques(k)))
+        f.m.setReal([vr["Tclock"], vr["Tcamera"]], list(torques(k)))
         sol = solve_ivp(f, (k * H, (k + 1) * H), x, method="DOP853", rtol=rtol, atol=rtol * 1e-8)
         assert sol.success, sol.message
         x = sol.y[:, -1]
         out.append(x[idx])
-    m.terminate()
-    m.freeInstance()
+    f.free()
     return np.array(out)
 
 
