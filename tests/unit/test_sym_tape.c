@@ -277,26 +277,37 @@ static void hand_checked(void) {
   CHECK_TEXT(c, 3, o,
              "const double z0 = 2.0*a + b;\ny[0] = z0;\ny[1] = c - z0;\ny[2] = 3.0*a + b;\n", 3, 2,
              0, 0, 4);
-  /* common factors out of sums: x*a + x*b costs one multiply, not two */
-  o[0] = sym_add(c, sym_mul(c, x, a), sym_mul(c, x, b));
-  CHECK_TEXT(c, 1, o, "y[0] = x*(b + a);\n", 1, 1, 0, 0, 1);
-  CHECK_TEXT_OPTS(&no_factor, c, 1, o, "y[0] = b*x + a*x;\n", 1, 2, 0, 0, 1);
+  /* common factors out of sums: x*a + x*b costs one multiply, not two. (Operands are made one
+   * statement at a time: the order of a call's arguments is the compiler's, and the order of
+   * creation is the order of a sum's terms.) */
+  sym_expr* xa = sym_mul(c, x, a);
+  sym_expr* xb = sym_mul(c, x, b);
+  o[0] = sym_add(c, xa, xb);
+  CHECK_TEXT(c, 1, o, "y[0] = x*(a + b);\n", 1, 1, 0, 0, 1);
+  CHECK_TEXT_OPTS(&no_factor, c, 1, o, "y[0] = a*x + b*x;\n", 1, 2, 0, 0, 1);
   /* the most frequent factor first, then the inner sum again; a common coefficient goes out too */
-  o[0] = sym_addn(c, 4, (sym_expr*[]){sym_muln(c, 3, (sym_expr*[]){two, x, sym_mul(c, a, d)}),
-                                      sym_muln(c, 3, (sym_expr*[]){two, x, sym_mul(c, b, d)}),
-                                      sym_muln(c, 3, (sym_expr*[]){two, x, cc}), e});
+  sym_expr* ad = sym_mul(c, a, d);
+  sym_expr* bd = sym_mul(c, b, d);
+  sym_expr* t1 = sym_muln(c, 3, (sym_expr*[]){two, x, ad});
+  sym_expr* t2 = sym_muln(c, 3, (sym_expr*[]){two, x, bd});
+  sym_expr* t3 = sym_muln(c, 3, (sym_expr*[]){two, x, cc});
+  o[0] = sym_addn(c, 4, (sym_expr*[]){t1, t2, t3, e});
   CHECK_TEXT(c, 1, o, "y[0] = e + 2.0*x*(d*(a + b) + c);\n", 3, 3, 0, 0, 1);
   /* a common denominator */
-  o[0] = sym_add(c, sym_div(c, a, x), sym_div(c, sym_mul(c, b, cc), x));
-  CHECK_TEXT(c, 1, o, "y[0] = (b*c + a)/x;\n", 1, 1, 1, 0, 1);
+  sym_expr* ax = sym_div(c, a, x);
+  sym_expr* bcx = sym_div(c, sym_mul(c, b, cc), x);
+  o[0] = sym_add(c, ax, bcx);
+  CHECK_TEXT(c, 1, o, "y[0] = (a + b*c)/x;\n", 1, 1, 1, 0, 1);
   /* not where it saves nothing (x alone over y), nor a product used elsewhere, nor an
    * intermediate variable's definition */
-  o[0] = sym_add(c, sym_div(c, x, a), sym_div(c, x, b));
-  CHECK_TEXT(c, 1, o, "y[0] = x/b + x/a;\n", 1, 0, 2, 0, 1);
-  o[0] = sym_add(c, sym_mul(c, x, a), sym_mul(c, x, b));
-  o[1] = sym_mul(c, x, a);
-  CHECK_TEXT(c, 2, o, "const double z0 = a*x;\ny[0] = b*x + z0;\ny[1] = z0;\n", 1, 2, 0, 0, 3);
-  o[0] = sym_add(c, sym_interm(c, sym_mul(c, x, a)), sym_mul(c, x, b));
+  sym_expr* xda = sym_div(c, x, a);
+  sym_expr* xdb = sym_div(c, x, b);
+  o[0] = sym_add(c, xda, xdb);
+  CHECK_TEXT(c, 1, o, "y[0] = x/a + x/b;\n", 1, 0, 2, 0, 1);
+  o[0] = sym_add(c, xa, xb);
+  o[1] = xa;
+  CHECK_TEXT(c, 2, o, "const double z0 = a*x;\ny[0] = z0 + b*x;\ny[1] = z0;\n", 1, 2, 0, 0, 3);
+  o[0] = sym_add(c, sym_interm(c, xa), xb);
   CHECK_TEXT(c, 1, o, "const double z0 = a*x;\ny[0] = b*x + z0;\n", 1, 2, 0, 0, 2);
   /* signs travel to where they are free: -a*b named once and used by two sums is not a
    * negation but two subtractions; an all-negative sum is stored as its magnitude */
