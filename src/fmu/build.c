@@ -676,7 +676,11 @@ base_code fmu_build(const char* out_path, base_diags* diags, const fmu_input* in
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   stop_signal = 0;
-  for (int i = 0; i < 3; i++) sigaction(sigs[i], &sa, &old[i]);
+  /* a signal the caller ignores stays ignored (the shell starts background jobs with SIGINT
+   * ignored): the build goes on through it as the caller asked */
+  for (int i = 0; i < 3; i++)
+    if (sigaction(sigs[i], NULL, &old[i]) == 0 && old[i].sa_handler != SIG_IGN)
+      sigaction(sigs[i], &sa, NULL);
   base_code rc = build(out_path, diags, in);
   for (int i = 0; i < 3; i++) sigaction(sigs[i], &old[i], NULL);
   int sig = stop_signal;

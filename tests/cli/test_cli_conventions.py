@@ -140,8 +140,11 @@ def test_a_signal_during_the_compile_leaves_nothing(kanefmu, repo_root, tmp_path
     out = tmp_path / "out"
     out.mkdir()
     env = dict(os.environ, TMPDIR=str(tmp))
+    # the signal at its default, as in a terminal, even where this test runs as a background job
+    # (whose shell ignores SIGINT; test_an_ignored_signal_is_ignored is that case)
     p = subprocess.Popen([str(kanefmu), "build", str(repo_root / SAT), "-o", str(out / "s.fmu"), "-v"],
-                         stderr=subprocess.PIPE, text=True, env=env)
+                         stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=lambda: signal.signal(sig, signal.SIG_DFL))
     # wait until the compiler runs: the "generate" stage is printed just before it starts
     deadline = time.time() + 60
     line = ""
@@ -160,6 +163,34 @@ def test_a_signal_during_the_compile_leaves_nothing(kanefmu, repo_root, tmp_path
     assert list(tmp.iterdir()) == [] and list(out.iterdir()) == []
     time.sleep(0.2)
     assert _compiler_pids(tmp) == []
+
+
+def test_an_ignored_signal_is_ignored(kanefmu, repo_root, tmp_path):
+    """kanefmu started with SIGINT ignored (a shell's background job): a SIGINT during the compile
+    changes nothing, and the FMU is written"""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    fmu = tmp_path / "s.fmu"
+    env = dict(os.environ, TMPDIR=str(tmp))
+    p = subprocess.Popen([str(kanefmu), "build", str(repo_root / SAT), "-o", str(fmu), "-v"],
+                         stderr=subprocess.PIPE, text=True, env=env,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    deadline = time.time() + 60
+    line = ""
+    while "generate" not in line and time.time() < deadline:
+        line = p.stderr.readline()
+    assert "generate" in line
+    for _ in range(100):
+        if any(tmp.iterdir()) and _compiler_pids(tmp):
+            break
+        time.sleep(0.02)
+    assert _compiler_pids(tmp)
+    p.send_signal(signal.SIGINT)
+    p.stderr.read()
+    rc = p.wait(timeout=120)
+    p.stderr.close()
+    assert rc == 0 and fmu.stat().st_size > 0
+    assert list(tmp.iterdir()) == []
 
 
 def test_a_long_compile_says_what_it_is_doing(kanefmu, repo_root, tmp_path):
