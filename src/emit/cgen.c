@@ -367,11 +367,14 @@ static void derivative_sections(base_buf* out, const base_buf* body, const mb_sy
   split++;
   base_buf_printf(out, "%.*s", (int)(split - text), text);
   if (s->formulation == MB_FORM_KANE && s->order) {
-    base_buf_puts(out,
-                  "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
-                  "   * (Eq. 46) down the tree, M = L D L^T in the elimination order");
+    base_buf_printf(out,
+                    "  /* dynamical equations (Step 3): the mass matrix M (Eqs. 43, 44) and the force array f\n"
+                    "   * (Eq. 46) down the tree, %s = L D L^T in the elimination order",
+                    s->ncomb ? "T^T M T" : "M");
     for (int i = 0; i < s->n; i++) base_buf_printf(out, " %d", s->order[i] + 1);
-    base_buf_puts(out, ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
+    base_buf_puts(out, s->ncomb ? ",\n   * then u' = T L^-T D^-1 L^-1 T^T f, T the speeds combined (equations.txt lists\n"
+                                  "   * them, M and f) */\n"
+                                : ",\n   * then u' = L^-T D^-1 L^-1 f; equations.txt lists M and f */\n");
   } else if (s->formulation == MB_FORM_MIXED) {
     base_buf_puts(out,
                   "  /* dynamical equations (Step 3): each subtree under N by Kane's mass matrix or by\n"

@@ -854,14 +854,27 @@ void mb_singular_dof(mb_work* w, int dof) {
                d->name, b->name, b->name);
 }
 
+/* The system the solve factors: Kane's M and f, or, with speeds combined, T^T M T and T^T f.
+ * Combination c = (i, j, s) takes v_i = u_i and u_j = v_j + s v_i (s = +-1): row and column i
+ * of M gain s times row and column j, and f_i gains s f_j. A rotor's speed relative to a body
+ * whose own speed turns it about the same axis is the classic case: the two rows of M differ
+ * only by the body's terms, and with the rotor's absolute speed the body's row loses the
+ * rotor's and everything it carries. */
+typedef struct {
+  sym_expr** M; /* n*n */
+  sym_expr** f; /* n */
+  int ncomb;
+  int* comb; /* 3 per combination: i, j, s */
+} solve_sys;
+
 /* M = L D L^T in order o, then u' = L^-T D^-1 L^-1 f into udot (by dof); L (n*n, by position
  * in the order) and invD (n) are filled in. Returns 1, 0 on a zero pivot (the dof in *bad) or
  * without memory (*bad = -1). */
-static int factor(mb_work* w, const int* o, sym_expr** L, sym_expr** invD, sym_expr** udot,
-                  int* bad) {
+static int factor(mb_work* w, const solve_sys* S, const int* o, sym_expr** L, sym_expr** invD,
+                  sym_expr** udot, int* bad) {
   mb_system* sys = w->sys;
   int n = sys->n;
-  sym_expr *const *M = sys->M, *const *f = sys->f;
+  sym_expr *const *M = S->M, *const *f = S->f;
   /* W_ij = L_ij D_j, computed with one shared reciprocal per pivot */
   sym_expr** W = calloc((size_t)n * n, sizeof *W);
   sym_expr** t = malloc((size_t)(n + 1) * sizeof *t);
@@ -907,6 +920,12 @@ static int factor(mb_work* w, const int* o, sym_expr** L, sym_expr** invD, sym_e
       if (!sym_is_zero(L[k * n + i])) t[m++] = sym_neg(CTX, sym_mul(CTX, L[k * n + i], udot[o[k]]));
     udot[o[i]] = sym_interm(CTX, sym_addn(CTX, m, t));
   }
+  /* u' = T v' for the combined speeds v, the last combination first */
+  for (int c = S->ncomb - 1; ok && c >= 0; c--) {
+    const int* k = S->comb + 3 * c;
+    udot[k[1]] = sym_interm(CTX, k[2] > 0 ? sym_add(CTX, udot[k[1]], udot[k[0]])
+                                          : sym_sub(CTX, udot[k[1]], udot[k[0]]));
+  }
   free(W);
   free(t);
   free(y);
@@ -948,14 +967,14 @@ static long cost_dfs(const sym_expr* e, char* mark, uint32_t cap) {
   return c + 1; /* a function, a power (a square is a multiply, a reciprocal a divide), a branch */
 }
 
-static long solve_cost(mb_work* w, sym_expr* const* udot) {
+static long solve_cost(mb_work* w, const solve_sys* S, sym_expr* const* udot) {
   mb_system* sys = w->sys;
   int n = sys->n;
   uint32_t cap = sym_node_count(CTX);
   char* mark = calloc(cap ? cap : 1, 1);
   if (!mark) return -1;
   for (int i = 0; i < n * n + n; i++) {
-    const sym_expr* e = i < n * n ? sys->M[i] : sys->f[i - n * n];
+    const sym_expr* e = i < n * n ? S->M[i] : S->f[i - n * n];
     if (e->id < cap) mark[e->id] = 1;
   }
   long c = 0;
@@ -969,7 +988,11 @@ static long solve_cost(mb_work* w, sym_expr* const* udot) {
  * of small entries. Starting from the minimum-degree order, each pass estimates every exchange
  * of two places in the order (solve_cost), counts the ORDER_SEARCH_EXACT most promising as the
  * generator reports them (sym_count, which sees the sharing the estimate cannot), and makes
- * the best if it lowers the count of q' and u'; at most ORDER_SEARCH_PASSES passes. Done for
+ * the best if it lowers the count of q' and u'; at most ORDER_SEARCH_PASSES passes. (The
+ * estimate ranks the exchanges loosely: on the small-variable spacecraft the best exchange of
+ * a pass can be its 25th by the estimate. Counting all of them, and passes to the end, takes
+ * that model from 394 / 532 to 388 / 521 in five times the time, past the generation target.)
+ * Done for
  * sparse mass matrices (at least n structural zeros: on a dense one the orders differ by a few
  * operations) of at most ORDER_SEARCH_MAX_DOF speeds. */
 #define ORDER_SEARCH_MAX_DOF 12
@@ -981,6 +1004,92 @@ static void exchanged(int* trial, const int* o, int n, int a, int b) {
 }
 #define ORDER_SEARCH_PASSES 8
 #define ORDER_SEARCH_EXACT 4
+
+/* whether row i of M2 has fewer nonzeros off the diagonal than that of M, or as many and
+ * fewer that are not constants */
+static int simpler_row(mb_work* w, const sym_expr* const* M2, const sym_expr* const* M, int i) {
+  int n = w->sys->n, nz = 0, nc = 0;
+  for (int k = 0; k < n; k++) {
+    if (k == i) continue;
+    nz += !sym_is_zero(M2[i * n + k]) - !sym_is_zero(M[i * n + k]);
+    nc += !(M2[i * n + k]->flags & SYM_F_CONST) - !(M[i * n + k]->flags & SYM_F_CONST);
+  }
+  return nz < 0 || (nz == 0 && nc < 0);
+}
+
+/* S's M and f with the combination (i, j, s) applied, into M2 and f2 */
+static void combined(mb_work* w, const solve_sys* S, int i, int j, int s, sym_expr** M2,
+                     sym_expr** f2) {
+  int n = w->sys->n;
+  sym_expr *const *M = S->M, *const *f = S->f;
+  memcpy(M2, M, (size_t)n * n * sizeof *M2);
+  memcpy(f2, f, (size_t)n * sizeof *f2);
+  sym_expr* sn = sym_num(CTX, (double)s);
+  for (int k = 0; k < n; k++)
+    if (k != i) M2[i * n + k] = M2[k * n + i] = sym_add(CTX, M[i * n + k], sym_mul(CTX, sn, M[j * n + k]));
+  /* s M_ij twice, not 2 s M_ij: a sum times +-1 is distributed, so its terms cancel */
+  sym_expr* sij = sym_mul(CTX, sn, M[i * n + j]);
+  sym_expr* t[4] = {M[i * n + i], sij, sij, M[j * n + j]};
+  M2[i * n + i] = sym_addn(CTX, 4, t);
+  f2[i] = sym_add(CTX, f[i], sym_mul(CTX, sn, f[j]));
+}
+
+/* operations of q' and u' with S factored in the minimum-degree order of its pattern; -1 when a
+ * pivot is zero or memory ran out */
+static long combined_cost(mb_work* w, const solve_sys* S, int* o, sym_expr** L, sym_expr** invD,
+                          sym_expr** udot, sym_expr** d) {
+  int bad;
+  if (elimination(w->sys->n, (const sym_expr* const*)S->M, NULL, o) < 0 ||
+      !factor(w, S, o, L, invD, udot, &bad))
+    return -1;
+  return total_ops(count_qu(w, (const sym_expr* const*)udot, d));
+}
+
+/* The choice of speeds the solve makes: combinations (i, j, +-1) of two speeds, each tried
+ * where it leaves row i of M simpler (simpler_row), and made, the best of each round first, while
+ * it lowers the count of q' and u' (in the minimum-degree order; the order search follows).
+ * At most n combinations (S->comb has room for n + 1); for models the order search is made
+ * for. */
+static int combine_speeds(mb_work* w, solve_sys* S, int* o, sym_expr** L, sym_expr** invD,
+                          sym_expr** udot, sym_expr** d) {
+  int n = w->sys->n;
+  size_t nn = (size_t)n * n;
+  sym_expr** M2 = malloc(2 * (nn + n) * sizeof *M2);
+  if (!M2) return 0;
+  sym_expr **f2 = M2 + nn, **Mb = f2 + n, **fb = Mb + nn;
+  long best = combined_cost(w, S, o, L, invD, udot, d);
+  int ok = best >= 0;
+  while (ok && S->ncomb < n) {
+    int bi = -1, bj = -1, bs = 0;
+    for (int i = 0; ok && i < n; i++)
+      for (int j = 0; ok && j < n; j++)
+        for (int s = -1; i != j && s <= 1; s += 2) {
+          if (sym_is_zero(S->M[i * n + j])) continue;
+          combined(w, S, i, j, s, M2, f2);
+          if (!simpler_row(w, (const sym_expr* const*)M2, (const sym_expr* const*)S->M, i))
+            continue;
+          int* k = S->comb + 3 * S->ncomb; /* the trial's combination, after S's */
+          k[0] = i, k[1] = j, k[2] = s;
+          solve_sys T = {M2, f2, S->ncomb + 1, S->comb};
+          long c = combined_cost(w, &T, o, L, invD, udot, d);
+          if (c >= 0 && c < best) {
+            best = c;
+            bi = i, bj = j, bs = s;
+            memcpy(Mb, M2, (nn + n) * sizeof *M2);
+          }
+          if (sym_error(CTX)) ok = 0;
+        }
+    if (bi < 0) break;
+    memcpy(S->M, Mb, nn * sizeof *Mb);
+    memcpy(S->f, fb, (size_t)n * sizeof *fb);
+    int* k = S->comb + 3 * S->ncomb++;
+    k[0] = bi, k[1] = bj, k[2] = bs;
+    ok = combined_cost(w, S, o, L, invD, udot, d) == best;
+  }
+  free(M2);
+  return ok;
+}
+
 static void solve(mb_work* w) {
   mb_system* sys = w->sys;
   int n = sys->n;
@@ -994,12 +1103,23 @@ static void solve(mb_work* w) {
   sym_expr** invD = malloc((size_t)n * sizeof *invD);
   sym_expr** udot = malloc((size_t)n * sizeof *udot);
   sym_expr** d = malloc((size_t)(sys->nq + n) * sizeof *d);
+  solve_sys S = {base_arena_alloc(&sys->arena, nn * sizeof *S.M),
+                 base_arena_alloc(&sys->arena, (size_t)n * sizeof *S.f), 0,
+                 base_arena_alloc(&sys->arena, 3 * ((size_t)n + 1) * sizeof *S.comb)};
   int bad = -1;
-  int ok = o && sys->L && sys->invD && trial && L && invD && udot && d &&
-           elimination(n, (const sym_expr* const*)sys->M, NULL, o) >= 0 &&
-           factor(w, o, sys->L, sys->invD, sys->udot, &bad);
+  int ok = o && sys->L && sys->invD && trial && L && invD && udot && d && S.M && S.f && S.comb;
+  if (ok) {
+    memcpy(S.M, sys->M, nn * sizeof *S.M);
+    memcpy(S.f, sys->f, (size_t)n * sizeof *S.f);
+  }
+  ok = ok && elimination(n, (const sym_expr* const*)S.M, NULL, o) >= 0 &&
+       factor(w, &S, o, sys->L, sys->invD, sys->udot, &bad);
   sys->nzeros = 0;
   for (size_t i = 0; i < nn; i++) sys->nzeros += sym_is_zero(sys->M[i]);
+  if (ok && n <= ORDER_SEARCH_MAX_DOF && sys->nzeros >= n) {
+    ok = combine_speeds(w, &S, o, L, invD, udot, d) &&
+         factor(w, &S, o, sys->L, sys->invD, sys->udot, &bad);
+  }
   if (ok && n <= ORDER_SEARCH_MAX_DOF && sys->nzeros >= n) {
     int npairs = n * (n - 1) / 2, tbad;
     long* est = malloc((size_t)npairs * sizeof *est);
@@ -1014,7 +1134,7 @@ static void solve(mb_work* w) {
       /* every exchange estimated, then the ORDER_SEARCH_EXACT most promising counted */
       for (int k = 0; k < npairs; k++) {
         exchanged(trial, o, n, pa[2 * k], pa[2 * k + 1]);
-        est[k] = factor(w, trial, L, invD, udot, &tbad) ? solve_cost(w, udot) : -1;
+        est[k] = factor(w, &S, trial, L, invD, udot, &tbad) ? solve_cost(w, &S, udot) : -1;
         if (est[k] < 0 && tbad < 0) ok = 0; /* out of memory; a zero pivot rules it out */
       }
       int chosen = -1;
@@ -1026,7 +1146,7 @@ static void solve(mb_work* w) {
         if (pick < 0) break;
         est[pick] = -1;
         exchanged(trial, o, n, pa[2 * pick], pa[2 * pick + 1]);
-        if (!factor(w, trial, L, invD, udot, &tbad)) continue;
+        if (!factor(w, &S, trial, L, invD, udot, &tbad)) continue;
         long c = total_ops(count_qu(w, (const sym_expr* const*)udot, d));
         if (c < round_best) {
           round_best = c;
@@ -1040,10 +1160,14 @@ static void solve(mb_work* w) {
     }
     free(est);
     free(pa);
-    if (ok) ok = factor(w, o, sys->L, sys->invD, sys->udot, &bad);
+    if (ok) ok = factor(w, &S, o, sys->L, sys->invD, sys->udot, &bad);
   }
   if (ok) {
-    sys->fill = elimination(n, (const sym_expr* const*)sys->M, o, NULL);
+    sys->fill = elimination(n, (const sym_expr* const*)S.M, o, NULL);
+    sys->ncomb = S.ncomb;
+    sys->comb = S.comb;
+    sys->Mc = S.M;
+    sys->fc = S.f;
     ok = sys->fill >= 0;
   }
   free(trial);

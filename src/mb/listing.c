@@ -95,6 +95,18 @@ void mb_listing(base_buf* b, const mb_system* s) {
   base_buf_printf(b, "  (%d of %d entries are zero; elimination order", s->nzeros, s->n * s->n);
   for (int i = 0; i < s->n; i++) base_buf_printf(b, " %d", s->order[i] + 1);
   base_buf_printf(b, ", fill %d)\n", s->fill);
+  /* the solve's choice of speeds (formulate.c, combine_speeds), in the order made */
+  for (int c = 0; c < s->ncomb; c++) {
+    const char *ui = s->u[s->comb[3 * c]]->name, *uj = s->u[s->comb[3 * c + 1]]->name;
+    int sg = s->comb[3 * c + 2];
+    const char* op = sg > 0 ? "plus" : "less";
+    int i = s->comb[3 * c] + 1, j = s->comb[3 * c + 1] + 1;
+    base_buf_printf(b,
+                    "  %s speeds: v_%s = %s %c %s in place of %s; the matrix factored is M with row and "
+                    "column %d %s those of %d, and f[%d] %s f[%d]\n",
+                    c ? "then with" : "solved with", uj + 2, uj, sg > 0 ? '-' : '+', ui, uj, i, op,
+                    j, i, op, j);
+  }
   base_buf_puts(b, "\nforce array f (Eq. 46)\n");
   for (int i = 0; i < s->n; i++) {
     snprintf(lhs, sizeof lhs, "f[%d]", i + 1);

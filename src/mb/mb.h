@@ -66,7 +66,12 @@ typedef struct {
   int* order;            /* elimination order used for the factorisation */
   sym_expr** L;          /* n*n unit lower factor in the permuted order, L[i*n + k] for k < i */
   sym_expr** invD;       /* n reciprocals of the pivots */
-  int fill;              /* fill-in entries the order created */
+  int fill;              /* fill-in entries the order created (in Mc's pattern) */
+  int ncomb;             /* speeds the solve combined (formulate.c, combine_speeds): */
+  int* comb;             /* 3 per combination i, j, s: the solve's speed v_i is u_i, and
+                          * u_j = v_j + s v_i; applied in turn */
+  sym_expr** Mc;         /* n*n: the matrix factored, T^T M T for those speeds (M without) */
+  sym_expr** fc;         /* n: T^T f */
   int nzeros;            /* structural zeros of M */
   sym_expr** outputs;    /* model.noutputs */
   int nbodies;

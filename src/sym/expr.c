@@ -102,13 +102,17 @@ void sym_ctx_free(sym_ctx* ctx) {
   for (int k = 0; k < SYM_NSYMKINDS; k++) free(ctx->syms[k]);
   idmap_free(&ctx->interm_of);
   idmap_free(&ctx->const_of);
+  idmap_free(&ctx->hoisted);
   free(ctx->eval_val);
   free(ctx->eval_stamp);
   free(ctx);
 }
 
 const char* sym_error(const sym_ctx* ctx) { return ctx->err[0] ? ctx->err : NULL; }
-void sym_clear_error(sym_ctx* ctx) { ctx->err[0] = 0; }
+void sym_clear_error(sym_ctx* ctx) {
+  ctx->err[0] = 0;
+  idmap_free(&ctx->hoisted); /* results made while failing are not kept */
+}
 uint32_t sym_node_count(const sym_ctx* ctx) { return ctx->next_id; }
 size_t sym_bytes(const sym_ctx* ctx) {
   return ctx->arena.reserved_bytes + (size_t)ctx->table_cap * sizeof(sym_expr*);

@@ -173,10 +173,14 @@ static sym_expr* hoist_rec(sym_ctx* ctx, idmap* memo, sym_expr* e) {
   return r;
 }
 
+/* the results are kept in ctx for the next call (the order search counts many systems that
+ * share most of their nodes), and started afresh when a symbol has been declared small since */
 void sym_hoist_consts(sym_ctx* ctx, int n, sym_expr* const* es, sym_expr** out) {
-  idmap memo = {0};
-  for (int i = 0; i < n; i++) out[i] = hoist_rec(ctx, &memo, es[i]);
-  idmap_free(&memo);
+  if (ctx->hoisted_nsmall != ctx->nsmall) {
+    idmap_free(&ctx->hoisted);
+    ctx->hoisted_nsmall = ctx->nsmall;
+  }
+  for (int i = 0; i < n; i++) out[i] = hoist_rec(ctx, &ctx->hoisted, es[i]);
 }
 
 /* ---- differentiation ---- */

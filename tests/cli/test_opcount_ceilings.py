@@ -18,9 +18,9 @@ MODELS = Path(__file__).resolve().parents[2] / "models"
 
 # model file stem: (adds, multiplies + divides + function calls) as generated today
 CEILINGS = {
-    "satellite": (493, 719),
-    "satellite_small": (405, 543),
-    "satellite_euler": (509, 740),
+    "satellite": (480, 710),
+    "satellite_small": (394, 532),
+    "satellite_euler": (496, 731),
     "car": (373, 465),
     "chain10": (1354, 1696),
     "double_pendulum_3d": (76, 107),
@@ -89,5 +89,5 @@ def test_small_variable_spacecraft_against_the_papers_figures(kanefmu, tmp_path)
     v = stats(kanefmu, speeds)
     print(f"small coordinates {s['adds']} / {s['muls_divs_funs']}, and speeds "
           f"{v['adds']} / {v['muls_divs_funs']}; AUTOSIM {PAPER_AUTOSIM_SMALL}")
-    assert v["adds"] <= 325 and v["muls_divs_funs"] <= 450
+    assert v["adds"] <= 310 and v["muls_divs_funs"] <= 437
     assert v["adds"] <= PAPER_AUTOSIM_SMALL[0] and v["muls_divs_funs"] <= PAPER_AUTOSIM_SMALL[1]

@@ -112,9 +112,12 @@ def test_energy_is_conserved(sat, scene):
 def test_energy_drift_falls_with_the_tolerance(sat, method):
     """the boom's vibration over 200 s: the energy a run of BDF (0), Adams (1) or DIRK (4) loses
     (numerical damping) or gains shrinks at least tenfold with each hundredfold tighter
-    tolerance"""
-    d = [drift(energy_run(sat, method, rtol, 200.0, 0.1)) for rtol in (1e-4, 1e-6, 1e-8)]
-    print(f"solver.method {method}: drift at rtol 1e-4, 1e-6, 1e-8: "
+    tolerance, from 1e-5 on. (At 1e-4 Adams is not yet in its asymptotic range: 1e-4 and 1e-5
+    give nearly the same drift, about 1.5e-2, and at 1e-4 it moves with the rounding of the
+    equations: 1.7e-2 or 2.6e-2 for the same equations with their operations in another
+    order.)"""
+    d = [drift(energy_run(sat, method, rtol, 200.0, 0.1)) for rtol in (1e-5, 1e-7, 1e-9)]
+    print(f"solver.method {method}: drift at rtol 1e-5, 1e-7, 1e-9: "
           + ", ".join(f"{x:.2e}" for x in d))
     assert d[0] > 10 * d[1] > 100 * d[2], d
 

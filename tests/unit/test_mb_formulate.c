@@ -52,6 +52,59 @@ static int fill_of(int n, const char* nonzero, const int* order) {
   return fill;
 }
 
+static int speed_index(const mb_system* s, const char* name) {
+  for (int i = 0; i < s->n; i++)
+    if (!strcmp(s->u[i]->name, name)) return i;
+  return -1;
+}
+
+/* The solve's choice of speeds: the bus's yaw rate with the clock's absolute spin (u_C + u_psi)
+ * in place of its spin relative to the bus. Mc and fc are T^T M T and T^T f, formed here in
+ * doubles from M and f; and the u' the solve gives satisfies M u' = f, at a state with every
+ * coordinate and speed nonzero. */
+static void check_combined_speeds(const mdl_model* m, const mb_system* s) {
+  int n = s->n, psi = speed_index(s, "u_psi"), C = speed_index(s, "u_C"), found = 0;
+  for (int c = 0; c < s->ncomb; c++)
+    found |= s->comb[3 * c] == psi && s->comb[3 * c + 1] == C && s->comb[3 * c + 2] == -1;
+  CHECK(psi >= 0 && C >= 0 && found);
+  double p[64], q[10], u[10], M[100], f[10], Mc[100], fc[10];
+  for (int k = 0; k < n; k++) {
+    q[k] = 0.1 + 0.05 * k;
+    u[k] = 0.3 - 0.07 * k;
+  }
+  sym_env e = env_of(m, p, q, u);
+  for (int i = 0; i < n * n; i++) {
+    M[i] = sym_eval(s->ctx, s->M[i], &e);
+    Mc[i] = sym_eval(s->ctx, s->Mc[i], &e);
+  }
+  for (int i = 0; i < n; i++) {
+    f[i] = sym_eval(s->ctx, s->f[i], &e);
+    fc[i] = sym_eval(s->ctx, s->fc[i], &e);
+  }
+  /* T = T_1 T_2 ..., T_c = 1 + s e_j e_i^T; T^T M T and T^T f one combination at a time */
+  for (int c = 0; c < s->ncomb; c++) {
+    int i = s->comb[3 * c], j = s->comb[3 * c + 1], sg = s->comb[3 * c + 2];
+    for (int k = 0; k < n; k++) M[k * n + i] += sg * M[k * n + j]; /* M T */
+    for (int k = 0; k < n; k++) M[i * n + k] += sg * M[j * n + k]; /* T^T (M T) */
+    f[i] += sg * f[j];
+  }
+  double scale = 0;
+  for (int i = 0; i < n * n; i++) scale = fmax(scale, fabs(M[i]));
+  for (int i = 0; i < n * n; i++) CHECK_NEAR(Mc[i], M[i], 1e-13 * scale);
+  for (int i = 0; i < n; i++) CHECK_NEAR(fc[i], f[i], 1e-12 * (1 + fabs(f[i])));
+  /* M u' = f with Kane's own M and f */
+  double ud[10], r = 0, fmaxabs = 0;
+  for (int i = 0; i < n; i++) ud[i] = sym_eval(s->ctx, s->udot[i], &e);
+  for (int i = 0; i < n; i++) {
+    double Mi = 0, fi = sym_eval(s->ctx, s->f[i], &e);
+    for (int k = 0; k < n; k++) Mi += sym_eval(s->ctx, s->M[i * n + k], &e) * ud[k];
+    r = fmax(r, fabs(Mi - fi));
+    fmaxabs = fmax(fmaxabs, fabs(fi));
+  }
+  if (r > 1e-11 * fmaxabs) fprintf(stderr, "  M u' - f: %g (f up to %g)\n", r, fmaxabs);
+  CHECK(fmaxabs > 0 && r <= 1e-11 * fmaxabs);
+}
+
 static void test_spacecraft(void) {
   base_diags d = {0};
   mdl_model* m = mdl_read_file("models/satellite/satellite.xml", &d);
@@ -110,8 +163,8 @@ static void test_spacecraft(void) {
   CHECK(perm);
   int zeros = 0;
   for (int i = 0; i < n * n; i++) {
-    nonzero[i] = !sym_is_zero(s->M[i]);
-    zeros += !nonzero[i];
+    zeros += sym_is_zero(s->M[i]);
+    nonzero[i] = !sym_is_zero(s->Mc[i]); /* the fill is that of the matrix factored */
   }
   CHECK(zeros == s->nzeros && zeros > 0);
   if (perm) {
@@ -120,6 +173,7 @@ static void test_spacecraft(void) {
     CHECK(f == s->fill);
     CHECK(f < f0); /* the spacecraft's M: 2 fill-ins in minimum-degree order, 5 in the natural */
   }
+  check_combined_speeds(m, s);
   mb_free(s);
   mdl_free(m);
   base_diags_free(&d);
