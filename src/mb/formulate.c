@@ -410,6 +410,7 @@ static void table9(mb_work* w, int b) {
     return;
   }
   /* recursive (or fixed, with B0 for B*): r^{A* B0} */
+  if (wa) wb->viA = base_arena_alloc(&w->sys->arena, (size_t)(n ? n : 1) * sizeof *wb->viA);
   sym_vec rAB = vec_interm(VS, vec_sub(VS, wb->r_a0b0, wa ? wa->r_ref : vec_zero()));
   for (int i = 0; i < n; i++) {
     sym_vec vab = vec_zero();
@@ -425,7 +426,9 @@ static void table9(mb_work* w, int b) {
                                          wb->r_ref));
     }
     sym_vec vA = wa ? wa->vi[i] : vec_zero();
-    wb->vi[i] = vec_interm(VS, vec_express(VS, vec_add(VS, vA, vab), B));
+    sym_vec sum = vec_add(VS, vA, vab);
+    wb->vi[i] = vec_interm(VS, vec_express(VS, sum, B));
+    if (wb->viA) wb->viA[i] = sum.n ? vec_interm(VS, vec_express(VS, sum, A)) : vec_zero();
     wb->native[i] = vec_is_zero(vab) ? (wa ? wa->native[i] : -1) : b;
   }
   /* a_rem = «(a_rem^A + R^A . r^{A*B0} + 2 w^A x sum u d) . B + R^B . r^{B0 B*}» */
@@ -664,6 +667,35 @@ static int inertia_in_parent(mb_work* w, int b, sym_dyad* I, sym_vec* wiA) {
   return 1;
 }
 
+/* The translational terms of body b's mass-matrix entries, v_j . m v_i (Eq. 43), and so its
+ * term a_rem . m v_i of the force array (Eq. 46), in the parent's basis where that is leaner.
+ * Table 9 forms each v_i in the parent's basis before turning it into B's: there it is the
+ * parent's partial velocity plus w_i x r, often one or two components, where B's has three.
+ * Counted for this body's entries alone, as inertia_in_parent does, and taken when that saves at
+ * least 5%; the force array's term then takes a_rem turned into the parent's basis once. The
+ * spacecraft's camera, 150 -> 113 operations in its entries alone, and with its boom 480 / 710
+ * -> 449 / 651 in all (small variables 394 / 532 -> 379 / 501). */
+static int velocities_in_parent(mb_work* w, int b) {
+  mb_work_body* wb = &w->wb[b];
+  int n = w->sys->n;
+  if (!wb->viA) return 0;
+  size_t m = (size_t)n * (n + 1) / 2;
+  sym_expr** e = malloc(2 * (m ? m : 1) * sizeof *e);
+  if (!e) return 0;
+  size_t k = 0;
+  for (int v = 0; v < 2; v++) {
+    const sym_vec* vs = v ? wb->viA : wb->vi;
+    for (int i = 0; i < n; i++) {
+      sym_vec mv = vs[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, vs[i])) : vec_zero();
+      for (int j = i; j < n; j++) e[k++] = mv.n && vs[j].n ? vec_dot(VS, vs[j], mv) : zero(w);
+    }
+  }
+  sym_hoist_consts(CTX, (int)(2 * m), e, e);
+  long own = total_ops(sym_count(CTX, (int)m, e)), par = total_ops(sym_count(CTX, (int)m, e + m));
+  free(e);
+  return par * 100 < own * 95;
+}
+
 /* ---- Step 3: mass matrix (Eqs. 43, 44) and force array (Eq. 46) ---- */
 static void dynamics(mb_work* w) {
   mb_system* sys = w->sys;
@@ -677,7 +709,8 @@ static void dynamics(mb_work* w) {
   sym_vec* Iw = malloc((size_t)(n + 1) * sizeof *Iw);
   sym_vec* mv = malloc((size_t)(n + 1) * sizeof *mv);
   sym_vec* wiA = malloc((size_t)(n + 1) * sizeof *wiA);
-  int ok = Mt && Mn && fterms && fn && Iw && mv && wiA;
+  sym_vec* mvt = malloc((size_t)(n + 1) * sizeof *mvt);
+  int ok = Mt && Mn && fterms && fn && Iw && mv && wiA && mvt;
   /* the term lists grow as n^2 nb: counted against the memory limit */
   const size_t mcap = (size_t)(2 * nb + 1), fcap = (size_t)(4 * nb + w->npairs + 1);
   for (int i = 0; ok && i < n * n; i++) ok = (Mt[i] = base_calloc_counted(mcap, sizeof **Mt)) != NULL;
@@ -703,9 +736,17 @@ static void dynamics(mb_work* w) {
     sym_dyad I = wb->I;
     const sym_vec* wi = wb->wi;
     if (has_I && inertia_in_parent(w, b, &I, wiA)) wi = wiA;
+    const sym_vec* vt = wb->vi; /* the basis of the translational terms (Eq. 43) */
+    sym_vec aremt = wb->arem_t; /* the acceleration remainder in the same basis (Eq. 46) */
+    if (has_m && velocities_in_parent(w, b)) {
+      vt = wb->viA;
+      aremt = vec_interm(VS, vec_express(VS, wb->arem_t, mb_frame_of(w, w->m->bodies[b].parent)));
+    }
     for (int i = 0; i < n; i++) {
       Iw[i] = has_I && wi[i].n ? vec_interm(VS, dyad_dot_vec(VS, I, wi[i])) : vec_zero();
       mv[i] = has_m && wb->vi[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, wb->vi[i])) : vec_zero();
+      mvt[i] = vt == wb->vi ? mv[i]
+               : has_m && vt[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, vt[i])) : vec_zero();
     }
     for (int i = 0; i < n; i++) {
       const sym_vec* vhat = NULL;
@@ -720,8 +761,8 @@ static void dynamics(mb_work* w) {
         t = vec_dot(VS, Fs, *vhat);
         if (!sym_is_zero(t)) fterms[i][fn[i]++] = t;
       }
-      if (mv[i].n) {
-        t = sym_neg(CTX, vec_dot(VS, wb->arem_t, mv[i]));
+      if (mvt[i].n) {
+        t = sym_neg(CTX, vec_dot(VS, aremt, mvt[i]));
         if (!sym_is_zero(t)) fterms[i][fn[i]++] = t;
       }
       for (int j = i; j < n; j++) {
@@ -733,7 +774,7 @@ static void dynamics(mb_work* w) {
           if (nat != b && natj != b && nat >= 0 && natj >= 0)
             tr = sym_mul(CTX, wb->mprime, vec_dot(VS, w->wb[natj].vi[j], *vhat)); /* Eq. 44 */
           else
-            tr = vec_dot(VS, wb->vi[j], mv[i]); /* Eq. 43 */
+            tr = vec_dot(VS, vt[j], mvt[i]); /* Eq. 43 */
           e = sym_add(CTX, e, tr);
         }
         if (!sym_is_zero(e)) Mt[i * n + j][Mn[i * n + j]++] = e;
@@ -785,6 +826,7 @@ static void dynamics(mb_work* w) {
   free(Iw);
   free(mv);
   free(wiA);
+  free(mvt);
 }
 
 /* ---- symbolic solve of M u' = f: LDL^T in the order with the fewest operations ---- */

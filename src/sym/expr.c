@@ -103,6 +103,7 @@ void sym_ctx_free(sym_ctx* ctx) {
   idmap_free(&ctx->interm_of);
   idmap_free(&ctx->const_of);
   idmap_free(&ctx->hoisted);
+  free(ctx->mul_memo);
   free(ctx->eval_val);
   free(ctx->eval_stamp);
   free(ctx);
@@ -112,6 +113,8 @@ const char* sym_error(const sym_ctx* ctx) { return ctx->err[0] ? ctx->err : NULL
 void sym_clear_error(sym_ctx* ctx) {
   ctx->err[0] = 0;
   idmap_free(&ctx->hoisted); /* results made while failing are not kept */
+  free(ctx->mul_memo);
+  ctx->mul_memo = NULL;
 }
 uint32_t sym_node_count(const sym_ctx* ctx) { return ctx->next_id; }
 size_t sym_bytes(const sym_ctx* ctx) {
@@ -274,11 +277,23 @@ sym_expr* sym_symbol(sym_ctx* ctx, sym_symkind kind, int index, const char* name
   return e;
 }
 
+/* A direct-mapped memo of two-operand products: the symbolic solve's searches form the same
+ * products of the same factors over and over (each trial order's factorisation), and
+ * canonicalising one costs a sort and a hash-cons lookup. A product depends on its operands
+ * alone while no symbol is declared small (sym_declare_small empties the memo) and no sum is
+ * being regrouped; a hit returns the very node sym_muln would. */
+#define MUL_MEMO_BITS 14
+struct sym_mul_memo {
+  uint32_t a, b;
+  sym_expr* r;
+};
+
 void sym_declare_small(sym_ctx* ctx, sym_expr* s) {
   if (s->kind != SYM_SYMBOL || (s->flags & SYM_F_SMALL)) return;
   s->flags |= SYM_F_SMALL;
   s->small = 1;
   ctx->nsmall++;
+  if (ctx->mul_memo) memset(ctx->mul_memo, 0, ((size_t)1 << MUL_MEMO_BITS) * sizeof *ctx->mul_memo);
 }
 
 int sym_symbols_of_kind(const sym_ctx* ctx, sym_symkind kind, sym_expr** out, int cap) {
@@ -688,7 +703,17 @@ sym_expr* sym_mul(sym_ctx* ctx, sym_expr* a, sym_expr* b) {
   if (sym_is_one(a)) return b;
   if (sym_is_one(b)) return a;
   sym_expr* f[2] = {a, b};
-  return sym_muln(ctx, 2, f);
+  if (ctx->no_grouping || ctx->err[0]) return sym_muln(ctx, 2, f);
+  if (!ctx->mul_memo) {
+    ctx->mul_memo = calloc((size_t)1 << MUL_MEMO_BITS, sizeof *ctx->mul_memo);
+    if (!ctx->mul_memo) return sym_muln(ctx, 2, f);
+  }
+  uint32_t h = (a->id * 2654435761u) ^ (b->id * 2246822519u);
+  struct sym_mul_memo* m = &ctx->mul_memo[h >> (32 - MUL_MEMO_BITS)];
+  if (m->r && m->a == a->id && m->b == b->id) return m->r;
+  sym_expr* r = sym_muln(ctx, 2, f);
+  if (!ctx->err[0]) *m = (struct sym_mul_memo){a->id, b->id, r};
+  return r;
 }
 
 sym_expr* sym_neg(sym_ctx* ctx, sym_expr* a) {

@@ -29,6 +29,8 @@ struct sym_ctx {
   idmap hoisted;             /* sym_hoist_consts's results, kept across calls (a node's result
                               * depends on the node alone while no symbol is declared small) */
   int hoisted_nsmall;        /* nsmall when `hoisted` was started */
+  struct sym_mul_memo* mul_memo; /* sym_mul's recent products by operand ids (emptied when a
+                                  * symbol is declared small), allocated on first use */
   double* eval_val;          /* evaluation memo, by node id */
   uint32_t* eval_stamp;
   uint32_t eval_cap, stamp;

@@ -18,9 +18,9 @@ MODELS = Path(__file__).resolve().parents[2] / "models"
 
 # model file stem: (adds, multiplies + divides + function calls) as generated today
 CEILINGS = {
-    "satellite": (480, 710),
-    "satellite_small": (394, 532),
-    "satellite_euler": (496, 731),
+    "satellite": (449, 651),
+    "satellite_small": (379, 501),
+    "satellite_euler": (465, 672),
     "car": (373, 465),
     "chain10": (1354, 1696),
     "double_pendulum_3d": (76, 107),
@@ -76,10 +76,11 @@ PAPER_AUTOSIM_SMALL = (442, 514)  # Table 11, "AUTOSIM, using small variables fo
 
 def test_small_variable_spacecraft_against_the_papers_figures(kanefmu, tmp_path):
     """The README's comparison with AUTOSIM's small-variable row: the shipped variant (small
-    coordinates) is below its adds and not yet below its multiplies; with the speeds of the
-    small coordinates declared small too (made here, not shipped) below both."""
+    coordinates) is below its adds and its multiplies, divides and calls; with the speeds of the
+    small coordinates declared small too (made here, not shipped) further below both."""
     s = stats(kanefmu, MODELS / "satellite" / "satellite_small.xml")
     assert s["adds"] <= PAPER_AUTOSIM_SMALL[0]
+    assert s["muls_divs_funs"] <= PAPER_AUTOSIM_SMALL[1]
     text = (MODELS / "satellite" / "satellite_small.xml").read_text()
     small = '<small names="q_phi q_theta q_psi q_E q_F"/>'
     assert text.count(small) == 1
@@ -89,5 +90,5 @@ def test_small_variable_spacecraft_against_the_papers_figures(kanefmu, tmp_path)
     v = stats(kanefmu, speeds)
     print(f"small coordinates {s['adds']} / {s['muls_divs_funs']}, and speeds "
           f"{v['adds']} / {v['muls_divs_funs']}; AUTOSIM {PAPER_AUTOSIM_SMALL}")
-    assert v["adds"] <= 310 and v["muls_divs_funs"] <= 437
+    assert v["adds"] <= 296 and v["muls_divs_funs"] <= 409
     assert v["adds"] <= PAPER_AUTOSIM_SMALL[0] and v["muls_divs_funs"] <= PAPER_AUTOSIM_SMALL[1]

@@ -156,7 +156,7 @@ def test_choice_on_chains(kanefmu, tmp_path):
 
 def test_satellite_counts_not_worse(kanefmu):
     """The spacecraft keeps its Kane counts (Table 11 comparison, bench_formalism.py)."""
-    for name, adds, mdf in (("satellite", 480, 710), ("satellite_small", 394, 532)):
+    for name, adds, mdf in (("satellite", 449, 651), ("satellite_small", 379, 501)):
         s = stats(kanefmu, ALL[name])
         assert s["adds"] <= adds and s["muls_divs_funs"] <= mdf, (name, s)
 
