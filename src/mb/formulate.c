@@ -1033,7 +1033,8 @@ static long solve_cost(mb_work* w, const solve_sys* S, sym_expr* const* udot) {
  * the best if it lowers the count of q' and u'; at most ORDER_SEARCH_PASSES passes. (The
  * estimate ranks the exchanges loosely: on the small-variable spacecraft the best exchange of
  * a pass can be its 25th by the estimate. Counting all of them, and passes to the end, takes
- * that model from 394 / 532 to 388 / 521 in five times the time, past the generation target.)
+ * that model from 394 / 532 to 388 / 521 at 195820b, in five times the time, past the
+ * generation target.)
  * Done for
  * sparse mass matrices (at least n structural zeros: on a dense one the orders differ by a few
  * operations) of at most ORDER_SEARCH_MAX_DOF speeds. */
