@@ -410,7 +410,7 @@ static void table9(mb_work* w, int b) {
     return;
   }
   /* recursive (or fixed, with B0 for B*): r^{A* B0} */
-  if (wa) wb->viA = base_arena_alloc(&w->sys->arena, (size_t)(n ? n : 1) * sizeof *wb->viA);
+  if (wa) wb->vsum = base_arena_alloc(&w->sys->arena, (size_t)(n ? n : 1) * sizeof *wb->vsum);
   sym_vec rAB = vec_interm(VS, vec_sub(VS, wb->r_a0b0, wa ? wa->r_ref : vec_zero()));
   for (int i = 0; i < n; i++) {
     sym_vec vab = vec_zero();
@@ -428,7 +428,7 @@ static void table9(mb_work* w, int b) {
     sym_vec vA = wa ? wa->vi[i] : vec_zero();
     sym_vec sum = vec_add(VS, vA, vab);
     wb->vi[i] = vec_interm(VS, vec_express(VS, sum, B));
-    if (wb->viA) wb->viA[i] = sum.n ? vec_interm(VS, vec_express(VS, sum, A)) : vec_zero();
+    if (wb->vsum) wb->vsum[i] = sum;
     wb->native[i] = vec_is_zero(vab) ? (wa ? wa->native[i] : -1) : b;
   }
   /* a_rem = «(a_rem^A + R^A . r^{A*B0} + 2 w^A x sum u d) . B + R^B . r^{B0 B*}» */
@@ -671,20 +671,29 @@ static int inertia_in_parent(mb_work* w, int b, sym_dyad* I, sym_vec* wiA) {
  * term a_rem . m v_i of the force array (Eq. 46), in the parent's basis where that is leaner.
  * Table 9 forms each v_i in the parent's basis before turning it into B's: there it is the
  * parent's partial velocity plus w_i x r, often one or two components, where B's has three.
- * Counted for this body's entries alone, as inertia_in_parent does, and taken when that saves at
- * least 5%; the force array's term then takes a_rem turned into the parent's basis once. The
- * spacecraft's camera, 150 -> 113 operations in its entries alone, and with its boom 480 / 710
- * -> 449 / 651 in all (small variables 394 / 532 -> 379 / 501). */
-static int velocities_in_parent(mb_work* w, int b) {
+ * Where the vectors have fewer components in all, counted for this body's entries alone, as
+ * inertia_in_parent does, and taken when that saves at least 5%; the force array's term then
+ * takes a_rem turned into the parent's basis once. The spacecraft's camera, 150 -> 113
+ * operations in its entries alone, and with its boom 480 / 710 -> 449 / 651 in all (small
+ * variables 394 / 532 -> 379 / 501). A chain's links have as many components either way and
+ * are not counted (counting them cost the 30-link chain 60% more generation time). */
+static int velocities_in_parent(mb_work* w, int b, sym_vec* viA) {
   mb_work_body* wb = &w->wb[b];
   int n = w->sys->n;
-  if (!wb->viA) return 0;
+  if (!wb->vsum) return 0;
+  const vec_frame* A = mb_frame_of(w, w->m->bodies[b].parent);
+  int comps = 0; /* components in the parent's basis less those in B's */
+  for (int i = 0; i < n; i++) {
+    viA[i] = wb->vsum[i].n ? vec_interm(VS, vec_express(VS, wb->vsum[i], A)) : vec_zero();
+    comps += viA[i].n - wb->vi[i].n;
+  }
+  if (comps >= 0) return 0; /* no shorter: not worth counting (a chain's links, every one) */
   size_t m = (size_t)n * (n + 1) / 2;
   sym_expr** e = malloc(2 * (m ? m : 1) * sizeof *e);
   if (!e) return 0;
   size_t k = 0;
   for (int v = 0; v < 2; v++) {
-    const sym_vec* vs = v ? wb->viA : wb->vi;
+    const sym_vec* vs = v ? viA : wb->vi;
     for (int i = 0; i < n; i++) {
       sym_vec mv = vs[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, vs[i])) : vec_zero();
       for (int j = i; j < n; j++) e[k++] = mv.n && vs[j].n ? vec_dot(VS, vs[j], mv) : zero(w);
@@ -710,7 +719,8 @@ static void dynamics(mb_work* w) {
   sym_vec* mv = malloc((size_t)(n + 1) * sizeof *mv);
   sym_vec* wiA = malloc((size_t)(n + 1) * sizeof *wiA);
   sym_vec* mvt = malloc((size_t)(n + 1) * sizeof *mvt);
-  int ok = Mt && Mn && fterms && fn && Iw && mv && wiA && mvt;
+  sym_vec* viA = malloc((size_t)(n + 1) * sizeof *viA);
+  int ok = Mt && Mn && fterms && fn && Iw && mv && wiA && mvt && viA;
   /* the term lists grow as n^2 nb: counted against the memory limit */
   const size_t mcap = (size_t)(2 * nb + 1), fcap = (size_t)(4 * nb + w->npairs + 1);
   for (int i = 0; ok && i < n * n; i++) ok = (Mt[i] = base_calloc_counted(mcap, sizeof **Mt)) != NULL;
@@ -738,8 +748,8 @@ static void dynamics(mb_work* w) {
     if (has_I && inertia_in_parent(w, b, &I, wiA)) wi = wiA;
     const sym_vec* vt = wb->vi; /* the basis of the translational terms (Eq. 43) */
     sym_vec aremt = wb->arem_t; /* the acceleration remainder in the same basis (Eq. 46) */
-    if (has_m && velocities_in_parent(w, b)) {
-      vt = wb->viA;
+    if (has_m && velocities_in_parent(w, b, viA)) {
+      vt = viA;
       aremt = vec_interm(VS, vec_express(VS, wb->arem_t, mb_frame_of(w, w->m->bodies[b].parent)));
     }
     for (int i = 0; i < n; i++) {
@@ -827,6 +837,7 @@ static void dynamics(mb_work* w) {
   free(mv);
   free(wiA);
   free(mvt);
+  free(viA);
 }
 
 /* ---- symbolic solve of M u' = f: LDL^T in the order with the fewest operations ---- */

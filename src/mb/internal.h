@@ -27,7 +27,8 @@ typedef struct {
   /* Table 9 */
   sym_vec wB;             /* omega^{B'} */
   sym_vec* vi;            /* v_i of the reference point, in B's basis */
-  sym_vec* viA;           /* the same in the parent's basis (a recursive translation), or NULL */
+  sym_vec* vsum;          /* the same before it is turned into B's basis: the parent's v_i plus
+                          * the parts of w x r (a recursive translation), or NULL */
   int* native;            /* N_i^B */
   sym_vec arem_t;         /* a_rem of the reference point */
   sym_dyad R;             /* acceleration rotational dyadic */
