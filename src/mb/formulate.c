@@ -718,9 +718,8 @@ static void dynamics(mb_work* w) {
   sym_vec* Iw = malloc((size_t)(n + 1) * sizeof *Iw);
   sym_vec* mv = malloc((size_t)(n + 1) * sizeof *mv);
   sym_vec* wiA = malloc((size_t)(n + 1) * sizeof *wiA);
-  sym_vec* mvt = malloc((size_t)(n + 1) * sizeof *mvt);
   sym_vec* viA = malloc((size_t)(n + 1) * sizeof *viA);
-  int ok = Mt && Mn && fterms && fn && Iw && mv && wiA && mvt && viA;
+  int ok = Mt && Mn && fterms && fn && Iw && mv && wiA && viA;
   /* the term lists grow as n^2 nb: counted against the memory limit */
   const size_t mcap = (size_t)(2 * nb + 1), fcap = (size_t)(4 * nb + w->npairs + 1);
   for (int i = 0; ok && i < n * n; i++) ok = (Mt[i] = base_calloc_counted(mcap, sizeof **Mt)) != NULL;
@@ -746,17 +745,16 @@ static void dynamics(mb_work* w) {
     sym_dyad I = wb->I;
     const sym_vec* wi = wb->wi;
     if (has_I && inertia_in_parent(w, b, &I, wiA)) wi = wiA;
-    const sym_vec* vt = wb->vi; /* the basis of the translational terms (Eq. 43) */
-    sym_vec aremt = wb->arem_t; /* the acceleration remainder in the same basis (Eq. 46) */
+    /* the basis of the translational terms (Eq. 43) and of a_rem with them (Eq. 46) */
+    const sym_vec* vt = wb->vi;
+    sym_vec arem = wb->arem_t;
     if (has_m && velocities_in_parent(w, b, viA)) {
       vt = viA;
-      aremt = vec_interm(VS, vec_express(VS, wb->arem_t, mb_frame_of(w, w->m->bodies[b].parent)));
+      arem = vec_interm(VS, vec_express(VS, wb->arem_t, mb_frame_of(w, w->m->bodies[b].parent)));
     }
     for (int i = 0; i < n; i++) {
       Iw[i] = has_I && wi[i].n ? vec_interm(VS, dyad_dot_vec(VS, I, wi[i])) : vec_zero();
-      mv[i] = has_m && wb->vi[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, wb->vi[i])) : vec_zero();
-      mvt[i] = vt == wb->vi ? mv[i]
-               : has_m && vt[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, vt[i])) : vec_zero();
+      mv[i] = has_m && vt[i].n ? vec_interm(VS, vec_scale(VS, wb->mprime, vt[i])) : vec_zero();
     }
     for (int i = 0; i < n; i++) {
       const sym_vec* vhat = NULL;
@@ -771,20 +769,20 @@ static void dynamics(mb_work* w) {
         t = vec_dot(VS, Fs, *vhat);
         if (!sym_is_zero(t)) fterms[i][fn[i]++] = t;
       }
-      if (mvt[i].n) {
-        t = sym_neg(CTX, vec_dot(VS, aremt, mvt[i]));
+      if (mv[i].n) {
+        t = sym_neg(CTX, vec_dot(VS, arem, mv[i]));
         if (!sym_is_zero(t)) fterms[i][fn[i]++] = t;
       }
       for (int j = i; j < n; j++) {
         sym_expr* e = zero(w);
         if (Iw[i].n && wi[j].n) e = vec_dot(VS, wi[j], Iw[i]);
-        if (mv[i].n && wb->vi[j].n) {
+        if (mv[i].n && vt[j].n) {
           int natj = wb->native[j];
           sym_expr* tr;
           if (nat != b && natj != b && nat >= 0 && natj >= 0)
             tr = sym_mul(CTX, wb->mprime, vec_dot(VS, w->wb[natj].vi[j], *vhat)); /* Eq. 44 */
           else
-            tr = vec_dot(VS, vt[j], mvt[i]); /* Eq. 43 */
+            tr = vec_dot(VS, vt[j], mv[i]); /* Eq. 43 */
           e = sym_add(CTX, e, tr);
         }
         if (!sym_is_zero(e)) Mt[i * n + j][Mn[i * n + j]++] = e;
@@ -836,7 +834,6 @@ static void dynamics(mb_work* w) {
   free(Iw);
   free(mv);
   free(wiA);
-  free(mvt);
   free(viA);
 }
 
@@ -920,7 +917,7 @@ typedef struct {
   int* comb; /* 3 per combination: i, j, s */
 } solve_sys;
 
-/* M = L D L^T in order o, then u' = L^-T D^-1 L^-1 f into udot (by dof); L (n*n, by position
+/* S's M = L D L^T in order o, then u' = T L^-T D^-1 L^-1 f into udot (by dof); L (n*n, by position
  * in the order) and invD (n) are filled in. Returns 1, 0 on a zero pivot (the dof in *bad) or
  * without memory (*bad = -1). */
 static int factor(mb_work* w, const solve_sys* S, const int* o, sym_expr** L, sym_expr** invD,
@@ -1170,11 +1167,11 @@ static void solve(mb_work* w) {
        factor(w, &S, o, sys->L, sys->invD, sys->udot, &bad);
   sys->nzeros = 0;
   for (size_t i = 0; i < nn; i++) sys->nzeros += sym_is_zero(sys->M[i]);
-  if (ok && n <= ORDER_SEARCH_MAX_DOF && sys->nzeros >= n) {
+  int search = n <= ORDER_SEARCH_MAX_DOF && sys->nzeros >= n; /* the speeds, then the order */
+  if (ok && search)
     ok = combine_speeds(w, &S, o, L, invD, udot, d) &&
          factor(w, &S, o, sys->L, sys->invD, sys->udot, &bad);
-  }
-  if (ok && n <= ORDER_SEARCH_MAX_DOF && sys->nzeros >= n) {
+  if (ok && search) {
     int npairs = n * (n - 1) / 2, tbad;
     long* est = malloc((size_t)npairs * sizeof *est);
     int* pa = malloc((size_t)npairs * 2 * sizeof *pa); /* the places each exchange swaps */

@@ -97,15 +97,13 @@ void mb_listing(base_buf* b, const mb_system* s) {
   base_buf_printf(b, ", fill %d)\n", s->fill);
   /* the solve's choice of speeds (formulate.c, combine_speeds), in the order made */
   for (int c = 0; c < s->ncomb; c++) {
-    const char *ui = s->u[s->comb[3 * c]]->name, *uj = s->u[s->comb[3 * c + 1]]->name;
-    int sg = s->comb[3 * c + 2];
-    const char* op = sg > 0 ? "plus" : "less";
-    int i = s->comb[3 * c] + 1, j = s->comb[3 * c + 1] + 1;
+    int i = s->comb[3 * c], j = s->comb[3 * c + 1], sg = s->comb[3 * c + 2];
+    const char *ui = s->u[i]->name, *uj = s->u[j]->name, *op = sg > 0 ? "plus" : "less";
     base_buf_printf(b,
                     "  %s speeds: v_%s = %s %c %s in place of %s; the matrix factored is M with row and "
                     "column %d %s those of %d, and f[%d] %s f[%d]\n",
-                    c ? "then with" : "solved with", uj + 2, uj, sg > 0 ? '-' : '+', ui, uj, i, op,
-                    j, i, op, j);
+                    c ? "then with" : "solved with", m->dofs[j].name, uj, sg > 0 ? '-' : '+', ui, uj,
+                    i + 1, op, j + 1, i + 1, op, j + 1);
   }
   base_buf_puts(b, "\nforce array f (Eq. 46)\n");
   for (int i = 0; i < s->n; i++) {

@@ -110,11 +110,16 @@ void sym_ctx_free(sym_ctx* ctx) {
 }
 
 const char* sym_error(const sym_ctx* ctx) { return ctx->err[0] ? ctx->err : NULL; }
-void sym_clear_error(sym_ctx* ctx) {
-  ctx->err[0] = 0;
-  idmap_free(&ctx->hoisted); /* results made while failing are not kept */
+/* the memos of sym_hoist_consts and sym_mul (internal.h) */
+static void forget_memos(sym_ctx* ctx) {
+  idmap_free(&ctx->hoisted);
   free(ctx->mul_memo);
   ctx->mul_memo = NULL;
+}
+
+void sym_clear_error(sym_ctx* ctx) {
+  ctx->err[0] = 0;
+  forget_memos(ctx); /* results made while failing are not kept */
 }
 uint32_t sym_node_count(const sym_ctx* ctx) { return ctx->next_id; }
 size_t sym_bytes(const sym_ctx* ctx) {
@@ -280,7 +285,7 @@ sym_expr* sym_symbol(sym_ctx* ctx, sym_symkind kind, int index, const char* name
 /* A direct-mapped memo of two-operand products: the symbolic solve's searches form the same
  * products of the same factors over and over (each trial order's factorisation), and
  * canonicalising one costs a sort and a hash-cons lookup. A product depends on its operands
- * alone while no symbol is declared small (sym_declare_small empties the memo) and no sum is
+ * alone while no symbol is declared small (sym_declare_small forgets the memo) and no sum is
  * being regrouped; a hit returns the very node sym_muln would. */
 #define MUL_MEMO_BITS 14
 struct sym_mul_memo {
@@ -293,7 +298,7 @@ void sym_declare_small(sym_ctx* ctx, sym_expr* s) {
   s->flags |= SYM_F_SMALL;
   s->small = 1;
   ctx->nsmall++;
-  if (ctx->mul_memo) memset(ctx->mul_memo, 0, ((size_t)1 << MUL_MEMO_BITS) * sizeof *ctx->mul_memo);
+  forget_memos(ctx);
 }
 
 int sym_symbols_of_kind(const sym_ctx* ctx, sym_symkind kind, sym_expr** out, int cap) {

@@ -26,11 +26,10 @@ struct sym_ctx {
   sym_expr** syms[SYM_NSYMKINDS]; /* symbols by kind and index */
   int nsyms[SYM_NSYMKINDS], nsyms_cap[SYM_NSYMKINDS];
   idmap interm_of, const_of; /* definition id -> named symbol */
-  idmap hoisted;             /* sym_hoist_consts's results, kept across calls (a node's result
-                              * depends on the node alone while no symbol is declared small) */
-  int hoisted_nsmall;        /* nsmall when `hoisted` was started */
-  struct sym_mul_memo* mul_memo; /* sym_mul's recent products by operand ids (emptied when a
-                                  * symbol is declared small), allocated on first use */
+  /* memos whose results depend on the nodes alone while no symbol is declared small:
+   * sym_declare_small and sym_clear_error empty both */
+  idmap hoisted;                 /* sym_hoist_consts's results, kept across calls */
+  struct sym_mul_memo* mul_memo; /* sym_mul's recent products by operand ids, made on first use */
   double* eval_val;          /* evaluation memo, by node id */
   uint32_t* eval_stamp;
   uint32_t eval_cap, stamp;

@@ -174,12 +174,8 @@ static sym_expr* hoist_rec(sym_ctx* ctx, idmap* memo, sym_expr* e) {
 }
 
 /* the results are kept in ctx for the next call (the order search counts many systems that
- * share most of their nodes), and started afresh when a symbol has been declared small since */
+ * share most of their nodes); sym_declare_small forgets them */
 void sym_hoist_consts(sym_ctx* ctx, int n, sym_expr* const* es, sym_expr** out) {
-  if (ctx->hoisted_nsmall != ctx->nsmall) {
-    idmap_free(&ctx->hoisted);
-    ctx->hoisted_nsmall = ctx->nsmall;
-  }
   for (int i = 0; i < n; i++) out[i] = hoist_rec(ctx, &ctx->hoisted, es[i]);
 }
 
